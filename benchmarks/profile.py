@@ -38,7 +38,8 @@ from lubdyn.bench import PAPER, make_scene, n_for, packing_file
 
 PHASES = ("neighbour check", "neighbour rebuild", "geometry", "lubrication law", "repulsion",
           "walls", "prepare (rest)", "sweep-control stiffness", "sweeps",
-          "sweep control (rest)", "position update", "health check", "observables", "other")
+          "sweep control (rest)", "explicit forces", "kicks", "position update",
+          "health check", "observables", "other")
 
 
 class Timers:
@@ -115,13 +116,22 @@ def instrument(sim, timers: Timers) -> None:
         setattr(m, attr, [_TimedLaw(it, timers, name_of(it)) for it in getattr(m, attr)])
     m.prepare = timers.wrap("prepare", m.prepare)
     integ = sim.integrator
+    sim._check = timers.wrap("health check", sim._check)
+    sim._sample = timers.wrap("observables", sim._sample)
+    if not isinstance(integ, semi_implicit.SemiImplicit):
+        from lubdyn.integrators import explicit
+
+        m.total_forces = timers.wrap("explicit forces", m.total_forces)
+        for fn in ("kick", "kick_average"):
+            setattr(explicit, fn, timers.wrap("kicks", getattr(explicit, fn)))
+        for fn in ("advance_positions", "advance_positions_quadratic"):
+            setattr(explicit, fn, timers.wrap("position update", getattr(explicit, fn)))
+        return
     integ._stiffness = timers.wrap("sweep-control stiffness", integ._stiffness)
     integ._sweeps = timers.wrap("sweeps", integ._sweeps)
     integ.control.solve = timers.wrap("control", integ.control.solve)
     semi_implicit.advance_positions = timers.wrap("position update",
                                                   semi_implicit.advance_positions)
-    sim._check = timers.wrap("health check", sim._check)
-    sim._sample = timers.wrap("observables", sim._sample)
 
 
 def table(timers: Timers, total: float, steps: int):
@@ -142,12 +152,14 @@ def table(timers: Timers, total: float, steps: int):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description="Per-phase time of a semi-implicit step on the "
-                                            "paper scene.")
+    p = argparse.ArgumentParser(description="Per-phase time of a step on the paper scene.")
     p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--warmup", type=int, default=200)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--control", default="monitored", choices=["monitored", "published"])
+    p.add_argument("--integrator", default="semi_implicit",
+                   choices=["semi_implicit", "velocity_verlet", "euler"],
+                   help="explicit ones run at dt = 1e-5 (their stable step here)")
     p.add_argument("--size", type=float, default=PAPER["size"],
                    help="box edge (default 32, the paper's)")
     p.add_argument("--cache-dir", default=str(Path(tempfile.gettempdir()) /
@@ -160,7 +172,9 @@ def main(argv=None) -> int:
     box = [args.size] * 3
     n = n_for(box, PAPER["phi"])
     pos = packing_file(Path(args.cache_dir), box, n, "walls")
-    scene = make_scene(box, n, control=args.control, positions=str(pos))
+    dt = None if args.integrator == "semi_implicit" else 1e-5
+    scene = make_scene(box, n, control=args.control, positions=str(pos),
+                       integrator=args.integrator, dt=dt)
     sim = build_simulation(load_scene(scene), threads=args.threads)
     sim.run(steps=max(args.warmup, 1))
     timers = Timers()
@@ -172,7 +186,7 @@ def main(argv=None) -> int:
     rows = table(timers, total, args.steps)
     ms = 1e3 * total / args.steps
     print(f"paper scene: N = {sim.state.n}, box {args.size:g}, threads {args.threads}, "
-          f"control {args.control}; {args.steps} steps after {args.warmup} warm-up steps")
+          f"{args.integrator}, control {args.control}; {args.steps} steps after {args.warmup} warm-up steps")
     print(f"{ms:.3f} ms/step, {(sim.sweeps_spent - sweeps0) / args.steps:.2f} sweeps/step, "
           f"{1e3 * ms / sim.state.n:.3f} us per particle-step\n")
     print(f"| {'phase':<26} | {'ms/step':>8} | {'%':>6} | {'calls/step':>10} |")

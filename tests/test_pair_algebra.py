@@ -36,7 +36,7 @@ def _one_pair(e, r, ai, aj, mi, mj, Ii, Ij, vi, vj, wi, wj, coef, f, k, look, h,
         sweep_pairs_rot(1, *args, np.array([r]), np.array([ai]), np.array([aj]), np.zeros(1),
                         sq, sh, pu, tw,
                         np.array([f]), np.array([k]), look, h, vel, omg, inv_m, inv_i, True, imp,
-                        np.array([gap]), 0.0, False, np.zeros((1, 9)))
+                        np.array([gap]), 0.0, 0.0, np.zeros((1, 9)))
     else:
         sweep_pairs_trans(1, *args, np.zeros(1), sq, sh, np.array([f]), np.array([k]), look, h,
                           vel, inv_m, True, imp, np.array([r - ai - aj]), 0.0, False,
@@ -99,7 +99,7 @@ def test_wall_closed_form(v, vw, nz, kn, kt, f, k, h):
     wimp = np.zeros((2, 3))
     sweep_walls(1, np.array([0]), np.array([wall]), np.array([nz]), np.array([kn]),
                 np.array([kt]), np.array([f]), np.array([k]), 1e-3, h, vel, np.array([1 / m]),
-                vwall, True, wimp, np.array([1.0]), 0.0, False, np.zeros((1, 3)))
+                vwall, True, wimp, np.array([1.0]), 0.0, 0.0, np.zeros((1, 3)))
     want = direct_wall_solve(nz, m, v, vwall[wall], kn, kt, f, k, 1e-3, h)
     assert np.allclose(vel[0], want, rtol=1e-9, atol=1e-12 * (1 + np.abs(want).max()))
     # impulse on the wall balances the particle's momentum change

@@ -181,7 +181,7 @@ def test_sweep_kernels_with_overflow_block_identical():
     inv_i = rng.uniform(0.5, 0.7, npart)
     vel0 = rng.normal(size=(npart, 3))
     om0 = rng.normal(size=(npart, 3))
-    for accumulate, iterate in ((True, False), (False, True)):
+    for accumulate, iterate in ((True, 0.0), (False, 1.0), (False, 1.4)):
         out = []
         for par in (False, True):
             v, w = vel0.copy(), om0.copy()
@@ -204,7 +204,7 @@ def test_sweep_kernels_with_overflow_block_identical():
             c = (pk.project_gap_limits_parallel(3, offsets, 1, pi, pj, e, shift, gap, v, inv_m,
                                                  10.0, accumulate, imp, 1e-3) if par else
                  pa.project_gap_limits(n, pi, pj, e, shift, gap, v, inv_m, 10.0, accumulate,
-                                       imp, 1e-3))
+                                       imp, 1e-3, np.full(1, np.inf)))
             force, torque = np.zeros((npart, 3)), np.zeros((npart, 3))
             pf = np.zeros((n, 3))
             if par:

@@ -226,6 +226,29 @@ class ForceModel:
         self.last_gaps = (out_pair, out_wall)
         return out_pair, out_wall
 
+    def prepared_min_gaps(self, state):
+        """As :meth:`gaps_now`, from the geometry of the last :meth:`prepare`: valid
+        when that ran at the current positions (no second pass over the pairs)."""
+        out_pair = (np.inf, (-1, -1))
+        g = self.geometry
+        if self.has_pairs and g.n:
+            k = int(np.argmin(g.s))
+            out_pair = (float(g.s[k]), (int(g.i[k]), int(g.j[k])))
+        out_wall = (np.inf, -1)
+        if self.has_walls:
+            if self.has_wall_pairs:
+                # every particle closer than the wall reach is a wall pair
+                if self.walls.n:
+                    k = int(np.argmin(self.walls.h))
+                    out_wall = (float(self.walls.h[k]), int(self.walls.p[k]))
+            else:
+                z = state.positions[:, 2]
+                h = np.minimum(z - state.radii, state.box.lengths[2] - z - state.radii)
+                p = int(np.argmin(h))
+                out_wall = (float(h[p]), p)
+        self.last_gaps = (out_pair, out_wall)
+        return out_pair, out_wall
+
     def min_gaps(self):
         """(min pair gap, its pair (i, j)), (min wall gap, its particle): at the
         current positions when the simulation has checked them, else at the

@@ -124,6 +124,9 @@ class Simulation:
             ref = abs(self.shear_rate) * lz
             speed_limit = 50.0 * ref if ref > 0 else math.inf
         self.speed_limit = float(speed_limit)
+        # a certified post-step gap above this floor [length] (far above the round-off
+        # of positions) lets the health check skip recomputing the gaps
+        self._gap_floor = 1e-9 * (float(np.mean(state.radii)) if state.n else 1.0)
         self.snapshot_every = int(snapshot_every)
         cols = list(BASE_COLUMNS)
         for ob in self.observables:
@@ -181,7 +184,7 @@ class Simulation:
         return self.buffer.frame()
 
     # -- health ------------------------------------------------------------------
-    def _check(self, info) -> None:
+    def _check(self, info, exact: bool = True) -> None:
         st = self.state
         vmax = info.max_speed
         remedy = (f"Reduce dt (now {self.integrator.dt:g}) or use the semi-implicit "
@@ -193,8 +196,16 @@ class Simulation:
             p = int(np.argmax(np.einsum("ij,ij->i", st.velocities, st.velocities)))
             raise InstabilityError(f"runaway speed {vmax:.3g} (limit {self.speed_limit:.3g})",
                                    st.step, st.time, (p,), None, remedy)
-        # gaps at the positions this step produced
-        (gap, pair), (wgap, wp) = self.model.gaps_now(st)
+        # gaps at the positions this step produced: from the integrator when it has
+        # them, skipped when it proved them all above a floor (and nobody reads
+        # them this step), else recomputed
+        if info.min_gaps is not None:
+            (gap, pair), (wgap, wp) = info.min_gaps
+        elif info.gap_bound > self._gap_floor and not exact:
+            self.model.last_gaps = None
+            return
+        else:
+            (gap, pair), (wgap, wp) = self.model.gaps_now(st)
         if gap <= 0.0:
             raise InstabilityError("particle overlap", st.step, st.time, pair, gap, remedy)
         if wgap <= 0.0:
@@ -253,7 +264,7 @@ class Simulation:
                 info = self.integrator.step(st, self.model, want_pair_forces=want)
                 self.last_info = info
                 self.sweeps_spent += info.sweeps_spent
-                self._check(info)
+                self._check(info, exact=bool(due or cbs))
                 if due:
                     self._sample(info, due)
                 if self.snapshot_every and st.step % self.snapshot_every == 0:

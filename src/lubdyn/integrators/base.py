@@ -26,6 +26,12 @@ class StepInfo:
     max_speed: float = 0.0    # [length/time]
     error_v: float = np.nan   # last sweep-control estimate, if checked this step
     error_w: float = np.nan
+    #: a proven lower bound [length] on every gap (pair and wall) after the step, or
+    #: -inf; lets the health check skip recomputing the gaps
+    gap_bound: float = -np.inf
+    #: the minimum gaps at the post-step positions, if the integrator computed them:
+    #: ((gap, (i, j)), (wall gap, particle)), as :meth:`ForceModel.gaps_now`
+    min_gaps: tuple | None = None
 
 
 class Integrator(abc.ABC):

@@ -78,6 +78,7 @@ class VelocityVerlet(Integrator):
         if rot:
             kick(state.omegas, t0, state.inv_i, self.lambda_ * dt, w_star)
         model.prepare(state)
+        gaps = model.prepared_min_gaps(state)  # the geometry is at the new positions
         f1, t1, pf, wf = model.total_forces(state, v_star, w_star, want_pair_forces)
         kick_average(state.velocities, f0, f1, state.inv_m, 0.5 * dt)
         if rot:
@@ -86,7 +87,7 @@ class VelocityVerlet(Integrator):
         self.pair_force, self.wall_force = pf, wf
         state.time += dt
         state.step += 1
-        return StepInfo(max_speed=float(np.sqrt(vmax2)))
+        return StepInfo(max_speed=float(np.sqrt(vmax2)), min_gaps=gaps)
 
 
 class Euler(Integrator):

@@ -55,20 +55,23 @@ import numba as nb
 
 @nb.njit(cache=True)
 def sweep_pairs_rot(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, kst, lookahead, h,
-                    vel, omg, inv_m, inv_i, accumulate, imp, gap, limit, iterate, store):
+                    vel, omg, inv_m, inv_i, accumulate, imp, gap, limit, relax, store):
     """One Gauss-Seidel sweep over the first ``n`` pairs, in order, with rotation.
 
     ``shift[k]`` is the x-velocity of j's Lees-Edwards image relative to j.
     Velocities ``vel`` and angular velocities ``omg`` are updated in place. With
     ``accumulate`` the impulse ``h F_i`` of each pair is added to ``imp[k]``.
 
-    With ``iterate`` the sweep is one block Gauss-Seidel iteration on the coupled
-    backward-Euler system: each pair first takes back the impulses it applied in
+    With ``relax`` non-zero the sweep is one block Gauss-Seidel iteration on the
+    coupled backward-Euler system: each pair first takes back the impulses it applied in
     the previous iteration (``store[k]``: linear impulse on i, angular impulses on
     i and j), then solves its own block against the current velocities of the
     others and stores the new impulses. Starting from ``store = 0`` the first
     iteration is the plain sweep; at convergence the result is the fully implicit
-    step of the whole system.
+    step of the whole system. ``relax`` is the over-relaxation weight omega of the
+    impulses (1: plain Gauss-Seidel; the stored impulse becomes
+    ``old + omega (new - old)``; the fixed point is the same for 0 < omega < 2).
+    ``relax = 0`` is the single sweep of the paper (no store).
     """
     for k in range(n):
         i = pi[k]
@@ -77,7 +80,7 @@ def sweep_pairs_rot(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, kst, look
         mj = inv_m[j]
         ii = inv_i[i]
         ij = inv_i[j]
-        if iterate:
+        if relax:
             for c in range(3):
                 vel[i, c] -= mi * store[k, c]
                 vel[j, c] += mj * store[k, c]
@@ -154,43 +157,64 @@ def sweep_pairs_rot(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, kst, look
         tpx = kpu * dtpx + tw[k] * dnp * ex
         tpy = kpu * dtpy + tw[k] * dnp * ey
         tpz = kpu * dtpz + tw[k] * dnp * ez
-        vel[i, 0] += h * mi * fx
-        vel[i, 1] += h * mi * fy
-        vel[i, 2] += h * mi * fz
-        vel[j, 0] -= h * mj * fx
-        vel[j, 1] -= h * mj * fy
-        vel[j, 2] -= h * mj * fz
-        omg[i, 0] += h * ii * (-li * cx - tpx)
-        omg[i, 1] += h * ii * (-li * cy - tpy)
-        omg[i, 2] += h * ii * (-li * cz - tpz)
-        omg[j, 0] += h * ij * (-lj * cx + tpx)
-        omg[j, 1] += h * ij * (-lj * cy + tpy)
-        omg[j, 2] += h * ij * (-lj * cz + tpz)
-        if iterate:
-            store[k, 0] = h * fx
-            store[k, 1] = h * fy
-            store[k, 2] = h * fz
-            store[k, 3] = h * (-li * cx - tpx)
-            store[k, 4] = h * (-li * cy - tpy)
-            store[k, 5] = h * (-li * cz - tpz)
-            store[k, 6] = h * (-lj * cx + tpx)
-            store[k, 7] = h * (-lj * cy + tpy)
-            store[k, 8] = h * (-lj * cz + tpz)
+        # impulses of this pair: linear on i (minus on j), angular on i and on j
+        pix = h * fx
+        piy = h * fy
+        piz = h * fz
+        qix = h * (-li * cx - tpx)
+        qiy = h * (-li * cy - tpy)
+        qiz = h * (-li * cz - tpz)
+        qjx = h * (-lj * cx + tpx)
+        qjy = h * (-lj * cy + tpy)
+        qjz = h * (-lj * cz + tpz)
+        if relax and relax != 1.0:
+            # over-relaxed block Gauss-Seidel: old + relax (new - old)
+            pix = store[k, 0] + relax * (pix - store[k, 0])
+            piy = store[k, 1] + relax * (piy - store[k, 1])
+            piz = store[k, 2] + relax * (piz - store[k, 2])
+            qix = store[k, 3] + relax * (qix - store[k, 3])
+            qiy = store[k, 4] + relax * (qiy - store[k, 4])
+            qiz = store[k, 5] + relax * (qiz - store[k, 5])
+            qjx = store[k, 6] + relax * (qjx - store[k, 6])
+            qjy = store[k, 7] + relax * (qjy - store[k, 7])
+            qjz = store[k, 8] + relax * (qjz - store[k, 8])
+        vel[i, 0] += mi * pix
+        vel[i, 1] += mi * piy
+        vel[i, 2] += mi * piz
+        vel[j, 0] -= mj * pix
+        vel[j, 1] -= mj * piy
+        vel[j, 2] -= mj * piz
+        omg[i, 0] += ii * qix
+        omg[i, 1] += ii * qiy
+        omg[i, 2] += ii * qiz
+        omg[j, 0] += ij * qjx
+        omg[j, 1] += ij * qjy
+        omg[j, 2] += ij * qjz
+        if relax:
+            store[k, 0] = pix
+            store[k, 1] = piy
+            store[k, 2] = piz
+            store[k, 3] = qix
+            store[k, 4] = qiy
+            store[k, 5] = qiz
+            store[k, 6] = qjx
+            store[k, 7] = qjy
+            store[k, 8] = qjz
         elif accumulate:
-            imp[k, 0] += h * fx
-            imp[k, 1] += h * fy
-            imp[k, 2] += h * fz
+            imp[k, 0] += pix
+            imp[k, 1] += piy
+            imp[k, 2] += piz
 
 
 @nb.njit(cache=True)
 def sweep_pairs_trans(n, pi, pj, e, shift, sq, sh, f, kst, lookahead, h, vel, inv_m,
-                      accumulate, imp, gap, limit, iterate, store):
+                      accumulate, imp, gap, limit, relax, store):
     """One sweep without rotation: squeeze and shear act on the relative velocity
-    (``iterate``/``store`` as in :func:`sweep_pairs_rot`, linear impulses only)."""
+    (``relax``/``store`` as in :func:`sweep_pairs_rot`, linear impulses only)."""
     for k in range(n):
         i = pi[k]
         j = pj[k]
-        if iterate:
+        if relax:
             for c in range(3):
                 vel[i, c] -= inv_m[i] * store[k, c]
                 vel[j, c] += inv_m[j] * store[k, c]
@@ -212,25 +236,32 @@ def sweep_pairs_trans(n, pi, pj, e, shift, sq, sh, f, kst, lookahead, h, vel, in
         fx = fn * ex - g * (vx - vn * ex)
         fy = fn * ey - g * (vy - vn * ey)
         fz = fn * ez - g * (vz - vn * ez)
-        vel[i, 0] += h * inv_m[i] * fx
-        vel[i, 1] += h * inv_m[i] * fy
-        vel[i, 2] += h * inv_m[i] * fz
-        vel[j, 0] -= h * inv_m[j] * fx
-        vel[j, 1] -= h * inv_m[j] * fy
-        vel[j, 2] -= h * inv_m[j] * fz
-        if iterate:
-            store[k, 0] = h * fx
-            store[k, 1] = h * fy
-            store[k, 2] = h * fz
+        pix = h * fx
+        piy = h * fy
+        piz = h * fz
+        if relax and relax != 1.0:
+            pix = store[k, 0] + relax * (pix - store[k, 0])
+            piy = store[k, 1] + relax * (piy - store[k, 1])
+            piz = store[k, 2] + relax * (piz - store[k, 2])
+        vel[i, 0] += inv_m[i] * pix
+        vel[i, 1] += inv_m[i] * piy
+        vel[i, 2] += inv_m[i] * piz
+        vel[j, 0] -= inv_m[j] * pix
+        vel[j, 1] -= inv_m[j] * piy
+        vel[j, 2] -= inv_m[j] * piz
+        if relax:
+            store[k, 0] = pix
+            store[k, 1] = piy
+            store[k, 2] = piz
         elif accumulate:
-            imp[k, 0] += h * fx
-            imp[k, 1] += h * fy
-            imp[k, 2] += h * fz
+            imp[k, 0] += pix
+            imp[k, 1] += piy
+            imp[k, 2] += piz
 
 
 @nb.njit(cache=True)
 def sweep_walls(n, wp, ww, wnz, kn_arr, kt_arr, f, kst, lookahead, h, vel, inv_m, vwall,
-                accumulate, wall_imp, gap, limit, iterate, store):
+                accumulate, wall_imp, gap, limit, relax, store):
     """One sweep over particle-wall pairs; ``vwall[w]`` is the velocity of wall w.
 
     The wall is not moved by the reaction (prescribed velocity); with
@@ -242,7 +273,7 @@ def sweep_walls(n, wp, ww, wnz, kn_arr, kt_arr, f, kst, lookahead, h, vel, inv_m
         w = ww[k]
         nz = wnz[k]
         im = inv_m[p]
-        if iterate:
+        if relax:
             for c in range(3):
                 vel[p, c] -= im * store[k, c]
         rx = vel[p, 0] - vwall[w, 0]
@@ -257,7 +288,19 @@ def sweep_walls(n, wp, ww, wnz, kn_arr, kt_arr, f, kst, lookahead, h, vel, inv_m
         nvx = vwall[w, 0] + rx * gt
         nvy = vwall[w, 1] + ry * gt
         nvz = vwall[w, 2] + vnp * nz
-        if iterate:
+        if relax and relax != 1.0:
+            # over-relaxed: the impulse old + relax (new - old)
+            px = store[k, 0] + relax * ((nvx - vel[p, 0]) / im - store[k, 0])
+            py = store[k, 1] + relax * ((nvy - vel[p, 1]) / im - store[k, 1])
+            pz = store[k, 2] + relax * ((nvz - vel[p, 2]) / im - store[k, 2])
+            store[k, 0] = px
+            store[k, 1] = py
+            store[k, 2] = pz
+            vel[p, 0] += im * px
+            vel[p, 1] += im * py
+            vel[p, 2] += im * pz
+            continue
+        if relax:
             store[k, 0] = (nvx - vel[p, 0]) / im
             store[k, 1] = (nvy - vel[p, 1]) / im
             store[k, 2] = (nvz - vel[p, 2]) / im
@@ -374,15 +417,22 @@ def max_wall_stiffness(n, wp, kn, kst, lookahead, inv_m):
 
 
 @nb.njit(cache=True)
-def project_gap_limits(n, pi, pj, e, shift, gap, vel, inv_m, limit, accumulate, imp, h_total):
+def project_gap_limits(n, pi, pj, e, shift, gap, vel, inv_m, limit, accumulate, imp, h_total,
+                       bound):
     """One projection pass of the gap limiter over the pairs (in sweep order).
 
     For every pair whose normal velocity would close more than ``limit * gap`` per
     unit time, apply the pair impulse along e that brings it to that bound; returns
     the number of pairs corrected. Momentum (linear and angular) is conserved: the
     impulse is central and equal and opposite.
+
+    ``bound[0]`` is lowered to ``min(gap + h_total vn)`` over the pairs, vn the normal
+    velocity the pass leaves: a pass that corrects nothing thereby certifies a lower
+    bound on every gap after the position update ``r += h_total v`` (the new
+    separation ``d + h dv`` is at least as long as its projection on e).
     """
     count = 0
+    b = bound[0]
     for k in range(n):
         i = pi[k]
         j = pj[k]
@@ -405,12 +455,21 @@ def project_gap_limits(n, pi, pj, e, shift, gap, vel, inv_m, limit, accumulate, 
                 imp[k, 0] += jn * ex
                 imp[k, 1] += jn * ey
                 imp[k, 2] += jn * ez
+            vn = vmin
+        g = gap[k] + h_total * vn
+        if g < b:
+            b = g
+    bound[0] = b
     return count
 
 
 @nb.njit(cache=True)
-def project_wall_limits(n, wp, ww, wnz, gap, vel, vwall, limit, accumulate, wall_imp, inv_m):
+def project_wall_limits(n, wp, ww, wnz, gap, vel, vwall, limit, accumulate, wall_imp, inv_m,
+                        h_total, bound):
+    """The gap limiter for particle-wall pairs (see :func:`project_gap_limits`);
+    ``bound[0]`` is lowered to the smallest wall gap after ``z += h_total v_z``."""
     count = 0
+    b = bound[0]
     for k in range(n):
         p = wp[k]
         w = ww[k]
@@ -422,4 +481,9 @@ def project_wall_limits(n, wp, ww, wnz, gap, vel, vwall, limit, accumulate, wall
             if accumulate:
                 wall_imp[w, 2] -= dv / inv_m[p]
             vel[p, 2] += dv
+            vn = vmin
+        g = gap[k] + h_total * vn
+        if g < b:
+            b = g
+    bound[0] = b
     return count

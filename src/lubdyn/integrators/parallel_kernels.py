@@ -118,7 +118,7 @@ def _piece(a, m, t, nt):
 @nb.njit(parallel=True, cache=True)
 def sweep_pairs_rot_parallel(nt, offsets, min_block, pi, pj, e, r, ai, aj, shift, sq, sh,
                              pu, tw, f, kst, lookahead, h, vel, omg, inv_m, inv_i, accumulate,
-                             imp, gap, limit, iterate, store):
+                             imp, gap, limit, relax, store):
     """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_rot` over the active
     pairs, colour by colour (``offsets``: active colour offsets), parallel within
     each colour."""
@@ -132,20 +132,20 @@ def sweep_pairs_rot_parallel(nt, offsets, min_block, pi, pj, e, r, ai, aj, shift
             sweep_pairs_rot(m, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
                             shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
                             kst[a:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
-                            imp[a:b], gap[a:b], limit, iterate, store[a:b])
+                            imp[a:b], gap[a:b], limit, relax, store[a:b])
             continue
         for t in nb.prange(nt):
             s, b = _piece(a, m, t, nt)
             sweep_pairs_rot(b - s, pi[s:b], pj[s:b], e[s:b], r[s:b], ai[s:b], aj[s:b],
                             shift[s:b], sq[s:b], sh[s:b], pu[s:b], tw[s:b], f[s:b],
                             kst[s:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
-                            imp[s:b], gap[s:b], limit, iterate, store[s:b])
+                            imp[s:b], gap[s:b], limit, relax, store[s:b])
 
 
 @nb.njit(parallel=True, cache=True)
 def sweep_pairs_trans_parallel(nt, offsets, min_block, pi, pj, e, shift, sq, sh, f, kst,
                                lookahead, h, vel, inv_m, accumulate, imp, gap, limit,
-                               iterate, store):
+                               relax, store):
     """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_trans`, parallel within
     each colour."""
     for c in range(offsets.shape[0] - 1):
@@ -157,13 +157,13 @@ def sweep_pairs_trans_parallel(nt, offsets, min_block, pi, pj, e, shift, sq, sh,
             b = a + m
             sweep_pairs_trans(m, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b], sh[a:b],
                               f[a:b], kst[a:b], lookahead, h, vel, inv_m, accumulate,
-                              imp[a:b], gap[a:b], limit, iterate, store[a:b])
+                              imp[a:b], gap[a:b], limit, relax, store[a:b])
             continue
         for t in nb.prange(nt):
             s, b = _piece(a, m, t, nt)
             sweep_pairs_trans(b - s, pi[s:b], pj[s:b], e[s:b], shift[s:b], sq[s:b],
                               sh[s:b], f[s:b], kst[s:b], lookahead, h, vel, inv_m,
-                              accumulate, imp[s:b], gap[s:b], limit, iterate, store[s:b])
+                              accumulate, imp[s:b], gap[s:b], limit, relax, store[s:b])
 
 
 @nb.njit(parallel=True, cache=True)
@@ -173,6 +173,9 @@ def project_gap_limits_parallel(nt, offsets, min_block, pi, pj, e, shift, gap, v
     each colour; returns the number of pairs corrected."""
     count = 0
     part = np.zeros(nt, np.int64)
+    # the gap bound is not collected across threads (the caller does not certify)
+    bound = np.full(1, np.inf)
+    bounds = np.full((nt, 1), np.inf)
     for c in range(offsets.shape[0] - 1):
         a = offsets[c]
         m = offsets[c + 1] - a
@@ -181,13 +184,14 @@ def project_gap_limits_parallel(nt, offsets, min_block, pi, pj, e, shift, gap, v
         if c >= OVERFLOW_COLOUR or m < min_block or nt < 2:
             b = a + m
             count += project_gap_limits(m, pi[a:b], pj[a:b], e[a:b], shift[a:b], gap[a:b],
-                                        vel, inv_m, limit, accumulate, imp[a:b], h_total)
+                                        vel, inv_m, limit, accumulate, imp[a:b], h_total,
+                                        bound)
             continue
         for t in nb.prange(nt):
             s, b = _piece(a, m, t, nt)
             part[t] = project_gap_limits(b - s, pi[s:b], pj[s:b], e[s:b], shift[s:b],
                                          gap[s:b], vel, inv_m, limit, accumulate, imp[s:b],
-                                         h_total)
+                                         h_total, bounds[t])
         for t in range(nt):
             count += part[t]
     return count

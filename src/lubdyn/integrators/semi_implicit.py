@@ -61,6 +61,10 @@ class SemiImplicit(Integrator):
         when no particle's velocity changes by more than ``iteration_tolerance``
         (default: ``tolerance``) times ``gdot a`` (angular: times ``gdot``). This is
         what keeps stiff force chains stable at large dt.
+    relaxation : over-relaxation weight omega of the iterated Gauss-Seidel impulses
+        (default 1, plain Gauss-Seidel; 0 < omega < 2 keeps the same converged step,
+        omega ~ 1.5 typically needs fewer iterations on dense suspensions). Ignored
+        with ``iterations = 1``.
     gap_limit : largest fraction of a gap (pair or wall) that may close within one
         step (default 0.5; 0 switches the limiter off). See
         :mod:`lubdyn.integrators.pair_algebra`.
@@ -73,8 +77,11 @@ class SemiImplicit(Integrator):
                  n_sweep: int = 1, picard_tolerance: float = 1e-6, max_picard: int = 50,
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int = 1,
-                 iteration_tolerance: float | None = None):
+                 iteration_tolerance: float | None = None, relaxation: float = 1.0):
         super().__init__(dt)
+        if not (np.isfinite(relaxation) and 0.0 < relaxation < 2.0):
+            raise ValueError(f"relaxation must be in (0, 2), got {relaxation!r}")
+        self.relaxation = float(relaxation)
         if int(iterations) < 1:
             raise ValueError(f"iterations must be >= 1, got {iterations!r}")
         self.iterations = int(iterations)
@@ -125,7 +132,8 @@ class SemiImplicit(Integrator):
     def describe(self) -> dict:
         return {**super().describe(), "control": self.control.describe(),
                 "implicit_repulsion": self.implicit_repulsion, "gap_limit": self.gap_limit,
-                "iterations": self.iterations, "iteration_tolerance": self.iteration_tolerance}
+                "iterations": self.iterations, "iteration_tolerance": self.iteration_tolerance,
+                "relaxation": self.relaxation}
 
     def state_dict(self) -> dict:
         return {"control": self.control.state_dict()}
@@ -164,6 +172,7 @@ class SemiImplicit(Integrator):
         inv_m = state.inv_m
         lim = self.gap_limit / self.dt
         iterate = self.iterations > 1
+        relax = self.relaxation if iterate else 0.0
         if iterate:
             store = np.zeros((gn, 9 if w is not None else 3))
             wstore = np.zeros((wn, 3))
@@ -197,29 +206,29 @@ class SemiImplicit(Integrator):
                             model.res.squeeze, model.res.shear, model.res.pump,
                             model.res.twist, model.forces.force, model.forces.stiffness,
                             lookahead, h, v, w, inv_m, state.inv_i, accumulate, imp, g.s, lim,
-                            iterate, store)
+                            relax, store)
                     else:
                         sweep_pairs_trans_parallel(
                             nt, coff, mb, g.i, g.j, g.e, g.shift, model.res.squeeze,
                             model.res.shear, model.forces.force, model.forces.stiffness,
-                            lookahead, h, v, inv_m, accumulate, imp, g.s, lim, iterate, store)
+                            lookahead, h, v, inv_m, accumulate, imp, g.s, lim, relax, store)
                 elif gn:
                     if w is not None:
                         sweep_pairs_rot(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
                                         model.res.squeeze, model.res.shear, model.res.pump,
                                         model.res.twist, model.forces.force,
                                         model.forces.stiffness, lookahead, h, v, w, inv_m,
-                                        state.inv_i, accumulate, imp, g.s, lim, iterate, store)
+                                        state.inv_i, accumulate, imp, g.s, lim, relax, store)
                     else:
                         sweep_pairs_trans(gn, g.i, g.j, g.e, g.shift, model.res.squeeze,
                                           model.res.shear, model.forces.force,
                                           model.forces.stiffness, lookahead, h, v, inv_m,
-                                          accumulate, imp, g.s, lim, iterate, store)
+                                          accumulate, imp, g.s, lim, relax, store)
                 if wn:
                     sweep_walls(wn, wl.p, wl.wall, wl.nz, model.wres.normal,
                                 model.wres.tangential, model.wforces.force,
                                 model.wforces.stiffness, lookahead, h, v, inv_m, model.vwall,
-                                accumulate, wimp, wl.h, lim, iterate, wstore)
+                                accumulate, wimp, wl.h, lim, relax, wstore)
                 self.iterations_done += 1
                 if iterate and it > 0 and self._converged(v, v_prev, w, w_prev):
                     break
@@ -228,22 +237,32 @@ class SemiImplicit(Integrator):
                     imp += store[:, :3]
                 if wn:
                     np.add.at(wimp, wl.wall, -wstore)
+        # a projection pass that corrects nothing certifies a lower bound on every
+        # post-step gap (pairs and walls; -inf: no certificate)
+        certified = -np.inf
         if lim > 0.0 and (gn or wn):
+            bound = np.full(1, np.inf)
             for _ in range(self.max_projections):
                 c = 0
+                bound[0] = np.inf
                 if gn and coff is not None:
                     c += project_gap_limits_parallel(nt, coff, mb, g.i, g.j, g.e, g.shift, g.s,
                                                      v, inv_m, lim, accumulate, imp, self.dt)
+                    bound[0] = -np.inf
                 elif gn:
                     c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
-                                            accumulate, imp, self.dt)
+                                            accumulate, imp, self.dt, bound)
                 if wn:
                     c += project_wall_limits(wn, wl.p, wl.wall, wl.nz, wl.h, v, model.vwall,
-                                             lim, accumulate, wimp, inv_m)
+                                             lim, accumulate, wimp, inv_m, self.dt, bound)
                 self.limited += c
                 if c == 0:
+                    # walls without wall pairs are not covered by the pass
+                    if model.has_walls and not wn:
+                        bound[0] = -np.inf
+                    certified = float(bound[0])
                     break
-        return v, w, (imp, wimp)
+        return v, w, (imp, wimp, certified)
 
     def _converged(self, v, v_prev, w, w_prev) -> bool:
         """Gauss-Seidel convergence, particle by particle: the largest change of any
@@ -302,8 +321,8 @@ class SemiImplicit(Integrator):
         state.velocities[:] = res.v
         if w0 is not None:
             state.omegas[:] = res.w
+        imp, wimp, gap_bound = res.extra
         if want_pair_forces:
-            imp, wimp = res.extra
             self.pair_force = imp / dt
             self.wall_force = wimp / dt
         lx, ly, lz = state.box.lengths
@@ -315,4 +334,4 @@ class SemiImplicit(Integrator):
         state.step += 1
         ev, ew = self.control.last_error if checked else (np.nan, np.nan)
         return StepInfo(n_sweep=res.n, sweeps_spent=spent, max_speed=float(np.sqrt(vmax2)),
-                        error_v=ev, error_w=ew)
+                        error_v=ev, error_w=ew, gap_bound=gap_bound)

@@ -42,6 +42,11 @@ def zarraga(phi, phi_m=0.62):
     return np.exp(-2.34 * phi) * (1 - phi / phi_m) ** (-3.0)
 
 
+# over-relaxation of the iterated Gauss-Seidel step (same converged step as 1.0, about
+# 1.5x fewer iterations at phi >= 0.3; see docs/accuracy-cost.md)
+RELAXATION = 1.4
+
+
 def plan(quick: bool = False, strain: float = 10.0, dt: float = 1e-3) -> list[dict]:
     """The runs of the study, as override dicts (phi, rc, box, tolerance, ...)."""
     if quick:
@@ -78,7 +83,7 @@ def scene_for(base: dict, r: dict) -> dict:
         if it["type"] in ("lubrication", "repulsion") and "cutoff" in it:
             it["cutoff"] = r["rc"]
     d["integrator"] = {"type": "semi_implicit", "dt": r["dt"], "tolerance": r["tolerance"],
-                       "control": "fixed", "iterations": 30}
+                       "control": "fixed", "iterations": 30, "relaxation": RELAXATION}
     if r.get("sweeps") == "published":
         d["integrator"].update(control="monitored", iterations=1)
     d["run"] = {"strain": r["strain"]}

@@ -461,7 +461,7 @@ def _one_pair_update(e, r, ai, aj, s, coef, h, vel, omg, inv_m, inv_i) -> None:
         "h": h, "vel": vel, "omg": omg, "inv_m": inv_m, "inv_i": inv_i, "accumulate": False,
         "imp": np.zeros((1, 3)),
         # optional features, switched off
-        "gap": np.array([s]), "limit": 0.0, "iterate": False, "store": np.zeros((1, 9)),
+        "gap": np.array([s]), "limit": 0.0, "relax": 0.0, "store": np.zeros((1, 9)),
     }
     names = list(inspect.signature(sweep_pairs_rot.py_func).parameters)
     unknown = [p for p in names if p not in values]
