@@ -186,7 +186,8 @@ def main(argv=None) -> int:
     rows = table(timers, total, args.steps)
     ms = 1e3 * total / args.steps
     print(f"paper scene: N = {sim.state.n}, box {args.size:g}, threads {args.threads}, "
-          f"{args.integrator}, control {args.control}; {args.steps} steps after {args.warmup} warm-up steps")
+          f"{args.integrator}, control {args.control}; {args.steps} steps after "
+          f"{args.warmup} warm-up steps")
     print(f"{ms:.3f} ms/step, {(sim.sweeps_spent - sweeps0) / args.steps:.2f} sweeps/step, "
           f"{1e3 * ms / sim.state.n:.3f} us per particle-step\n")
     print(f"| {'phase':<26} | {'ms/step':>8} | {'%':>6} | {'calls/step':>10} |")

@@ -29,7 +29,7 @@ def test_pair_bound_is_below_every_new_gap(seed, dt, vscale):
            np.zeros((cap, 3)), np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap)]
     m = active_pairs_kernel(pos, radii, ci.astype(np.int64), cj.astype(np.int64), cap, box, box,
                             box, False, 0.0, 0.0, 4.0, np.inf, *out)
-    pi, pj, r, e, s = out[0][:m], out[1][:m], out[2][:m], out[3][:m], out[4][:m]
+    pi, pj, e, s = out[0][:m], out[1][:m], out[3][:m], out[4][:m]
     keep = s > 0  # the bound is about pairs that start apart
     pi, pj, e, s = pi[keep], pj[keep], e[keep], s[keep]
     vel = rng.normal(scale=vscale, size=(n, 3))
@@ -95,7 +95,12 @@ def test_skipped_health_checks_change_nothing():
             sim._gap_floor = floor  # never trust the certificate
         calls = []
         orig = sim.model.gaps_now
-        sim.model.gaps_now = lambda st, _o=orig: calls.append(1) or _o(st)
+
+        def counted(st, _o=orig, _calls=calls):
+            _calls.append(1)
+            return _o(st)
+
+        sim.model.gaps_now = counted
         sim.run(steps=200)
         runs.append((sim.state.positions.copy(), sim.samples, len(calls)))
     (p0, s0, c0), (p1, s1, c1) = runs
