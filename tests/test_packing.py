@@ -193,3 +193,27 @@ def test_property_small_boxes(lx, ly, lz, periodic_z, phi, seed):
     pos = generate_packing(box, phi=phi, seed=seed)
     assert len(pos) == count
     _assert_packing(pos, 1.0, box)
+
+
+def test_generated_particles_are_numbered_slab_by_slab():
+    from lubdyn.packing import spatial_order
+    from lubdyn.scene import build_simulation
+
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(0, 10, (500, 3))
+    order = spatial_order(pos, [10.0] * 3, 2.0)
+    assert sorted(order.tolist()) == list(range(500))
+    cz = np.floor(pos[order, 2] / 2.0)
+    assert np.all(np.diff(cz) >= 0)
+    scene = {"box": {"lengths": [12.0, 12.0, 12.0], "boundary": "walls"},
+             "flow": {"shear_rate": 0.05}, "fluid": {"viscosity": 1.0},
+             "particles": {"phi": 0.3, "seed": 1},
+             "interactions": [{"type": "lubrication", "viscosity": 1.0}],
+             "integrator": {"type": "semi_implicit", "dt": 1e-3}}
+    z = build_simulation(scene).state.positions[:, 2]
+    assert np.all(np.diff(np.floor(z / 2.0)) >= 0)
+    # radii the scene lists one by one keep their order (and their positions)
+    radii = rng.uniform(0.8, 1.2, 60)
+    scene["particles"] = {"n": 60, "radius": radii.tolist(), "seed": 1}
+    st = build_simulation(scene).state
+    assert np.array_equal(st.radii, radii)

@@ -170,15 +170,16 @@ def make_scene(lengths=(32.0, 32.0, 32.0), n: int | None = None, phi: float = 0.
 def packing_file(cache_dir: Path, lengths, n: int, boundary: str, seed: int = 0) -> Path:
     """A cached packing (.npy) of ``n`` unit spheres, identical to the scene's own."""
     from .box import Box
-    from .packing import generate_packing
+    from .packing import generate_packing, spatial_order
 
     cache_dir = Path(cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
     tag = "x".join(f"{x:.6g}" for x in lengths)
-    path = cache_dir / f"packing_{tag}_n{n}_{boundary}_s{seed}.npy"
+    path = cache_dir / f"packing_{tag}_n{n}_{boundary}_s{seed}_ordered.npy"
     if not path.exists():
         box = Box(lengths=lengths, periodic_z=boundary != "walls")
         pos = generate_packing(box, radii=np.ones(n), min_gap=PAPER["min_gap"], seed=seed)
+        pos = pos[spatial_order(pos, lengths, 2.0)]  # as the scenes number them
         tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
         np.save(tmp, pos)
         os.replace(tmp, path)

@@ -480,6 +480,19 @@ def _valid(pos, a, box, min_gap, wall_gap) -> bool:
 # --------------------------------------------------------------------------- velocities
 
 
+def spatial_order(positions, lengths, cell: float) -> np.ndarray:
+    """Permutation numbering particles slab by slab: z cells of size ``cell``, then y
+    cells, then x.
+
+    Neighbours then sit close in memory, so the pair loops stay in cache (it
+    matters above ~10^4 particles). Under simple shear (flow x, gradient z) a
+    z slab moves as one, so the order ages slowly.
+    """
+    pos = np.asarray(positions, float)
+    c = np.floor(pos / float(cell)).astype(np.int64)
+    return np.lexsort((pos[:, 0], c[:, 1], c[:, 2]))
+
+
 def random_velocities_linear_profile(positions, box: Box, shear_rate: float) -> np.ndarray:
     """Velocities on the linear shear profile, ``v_x = shear_rate * (z - Lz/2)``.
 

@@ -12,7 +12,7 @@ import numpy as np
 from ..boundaries import LeesEdwards, Walls
 from ..builtins import REGISTRIES
 from ..errors import SceneError
-from ..packing import generate_packing, random_velocities_linear_profile
+from ..packing import generate_packing, random_velocities_linear_profile, spatial_order
 from ..simulation import Simulation
 from ..state import State
 from .load import Scene, load_scene
@@ -55,8 +55,16 @@ def scene_positions(scene: Scene) -> np.ndarray:
             kwargs["wall_gap"] = p["wall_gap"]
         if "max_iter" in p:
             kwargs["max_iter"] = p["max_iter"]
-        scene._packing = generate_packing(scene.box, radii=scene.arrays["radii"],
-                                          min_gap=p["min_gap"], seed=p["seed"], **kwargs)
+        radii = scene.arrays["radii"]
+        pos = generate_packing(scene.box, radii=radii, min_gap=p["min_gap"], seed=p["seed"],
+                               **kwargs)
+        if "size_distribution" in p or np.all(radii == radii[0]):
+            # lubdyn numbers the particles it places: in spatial order (cache-friendly);
+            # radii the scene lists one by one keep their order
+            order = spatial_order(pos, scene.box.lengths, 2.0 * float(radii.max()))
+            pos = pos[order]
+            scene.arrays["radii"] = radii[order]
+        scene._packing = pos
     return scene._packing
 
 
