@@ -12,6 +12,5 @@ import sys
 from lubdyn.studies.validation import validation_study
 
 groups = sys.argv[1:] or ["main"]
-dt = 1e-3 if groups == ["box"] else 5e-3
 validation_study("examples/shear_phi040.toml", "docs/validation", workers=1,
-                 only_groups=groups, dt=dt)
+                 only_groups=groups)  # dt: lubdyn.studies.validation.default_dt

@@ -47,11 +47,19 @@ def zarraga(phi, phi_m=0.62):
 RELAXATION = 1.4
 
 
-def plan(quick: bool = False, strain: float = 10.0, dt: float = 1e-3) -> list[dict]:
-    """The runs of the study, as override dicts (phi, rc, box, tolerance, ...)."""
+def default_dt(box: float) -> float:
+    """The time step of the committed runs: 5e-3 in box 32 (the accuracy-cost study
+    puts the iterated step there within 0.01 % of the reference in eta_r at phi 0.30
+    and 0.40), 1e-3 in the smaller boxes (run first, kept)."""
+    return 5e-3 if box >= 32.0 else 1e-3
+
+
+def plan(quick: bool = False, strain: float = 10.0, dt: float | None = None) -> list[dict]:
+    """The runs of the study, as override dicts (phi, rc, box, tolerance, ...);
+    ``dt`` None: :func:`default_dt` of each box."""
     if quick:
         return [{"phi": p, "rc": 3.0, "box": 8.0, "tolerance": 1e-3, "strain": 0.02,
-                 "dt": dt, "group": "main"} for p in (0.30, 0.40)]
+                 "dt": dt or 1e-3, "group": "main"} for p in (0.30, 0.40)]
     runs = []
     for p in PHIS:
         runs.append({"phi": p, "rc": 3.0, "box": 32.0, "group": "main"})
@@ -66,7 +74,7 @@ def plan(quick: bool = False, strain: float = 10.0, dt: float = 1e-3) -> list[di
     for r in runs:
         r.setdefault("tolerance", 1e-3)
         r.setdefault("strain", strain)
-        r.setdefault("dt", dt)
+        r.setdefault("dt", dt or default_dt(r["box"]))
     return runs
 
 
@@ -128,7 +136,7 @@ def _flat(s: dict) -> dict:
 
 
 def validation_study(scene, out_dir, quick: bool = False, workers: int = 2,
-                     only_groups=None, strain: float = 10.0, dt: float = 1e-3,
+                     only_groups=None, strain: float = 10.0, dt: float | None = None,
                      log=print) -> pd.DataFrame:
     """Run (or continue) the validation study and rebuild its figures."""
     from ..scene import load_scene
@@ -193,11 +201,11 @@ def make_figures(df: pd.DataFrame, out: Path) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     phis = np.linspace(0.0, 0.5, 200)
     for ax, q in zip(axes, ("eta_r", "N1", "N2"), strict=True):
-        for (rc, box), g in df[df["tolerance"] == 1e-3].groupby(["rc", "box"]):
+        for (rc, box, dt), g in df[df["tolerance"] == 1e-3].groupby(["rc", "box", "dt"]):
             g = g.sort_values("phi")
             y = g[q] + (1.0 if q == "eta_r" else 0.0)
             ax.errorbar(g["phi"], y, yerr=g.get(q + "_err"), marker="o", capsize=2,
-                        label=f"lubdyn rc={rc:g}, box {box:g}")
+                        label=f"lubdyn rc={rc:g}, box {box:g}, dt {dt:g}")
         if ref is not None:
             for series, r in ref[ref["quantity"] == q].groupby("series"):
                 ax.plot(r["phi"], r["value"], "s--", mfc="none", label=series)
@@ -215,9 +223,9 @@ def make_figures(df: pd.DataFrame, out: Path) -> None:
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    for (rc, box), g in df[df["tolerance"] == 1e-3].groupby(["rc", "box"]):
+    for (rc, box, dt), g in df[df["tolerance"] == 1e-3].groupby(["rc", "box", "dt"]):
         g = g.sort_values("phi")
-        lab = f"rc={rc:g}, box {box:g}"
+        lab = f"rc={rc:g}, box {box:g}, dt {dt:g}"
         if "n_neigh" in g:
             axes[0].plot(g["phi"], g["n_neigh"], "o-", label=lab)
         if "slip" in g:
@@ -277,10 +285,10 @@ def docs_page(out_dir, path) -> str:
              "bulk shear rate); the plots add the solvent's 1 to compare with the "
              "relative viscosity of experiments and correlations.", ""]
     if len(df):
-        d = df[df["status"] == "completed"].sort_values(["group", "rc", "box", "phi"])
-        lines += ["| group | phi | rc | box | N | eta_r | N1 | N2 | eta_r (input rate) | "
+        d = df[df["status"] == "completed"].sort_values(["group", "rc", "box", "dt", "phi"])
+        lines += ["| group | phi | rc | box | dt | N | eta_r | N1 | N2 | eta_r (input rate) | "
                   "eta_r wall | gdot_eff/gdot_in | neighbours | s/strain |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         def pm(r, q):
             v = getattr(r, q, math.nan)
             e = getattr(r, q + "_err", math.nan)
@@ -289,7 +297,8 @@ def docs_page(out_dir, path) -> str:
         for r in d.itertuples():
             ratio = 1 - getattr(r, "slip", math.nan)
             sps = (r.wall_time_s / r.strain_done) if getattr(r, "strain_done", 0) else math.nan
-            lines.append(f"| {r.group} | {r.phi:.2f} | {r.rc:g} | {r.box:g} | {int(r.N)} | "
+            lines.append(f"| {r.group} | {r.phi:.2f} | {r.rc:g} | {r.box:g} | {r.dt:g} | "
+                         f"{int(r.N)} | "
                          f"{pm(r, 'eta_r')} | {pm(r, 'N1')} | {pm(r, 'N2')} | "
                          f"{getattr(r, 'eta_r_in', math.nan):.4g} | "
                          f"{getattr(r, 'eta_r_wall', math.nan):.4g} | {ratio:.3f} | "
