@@ -178,6 +178,7 @@ def accuracy_cost_study(scene, out_dir, quick: bool = False, workers: int = 1,
                                                         if rung["type"] == "semi_implicit"
                                                         else ""),
                                     "iterations": rung.get("iterations", 1),
+                                    "relaxation": rung.get("relaxation", 1.0),
                                     "implicit_repulsion": rung.get("implicit_repulsion",
                                                                    rung["type"] ==
                                                                    "semi_implicit"),
@@ -208,6 +209,14 @@ def analyse(df: pd.DataFrame, window_strain: float, project_strain: float,
                                  df["ref_eta_r"].abs(), np.nan)
     # cost = CPU time of the (single-threaded) run process: one core's work,
     # unaffected by other load on the machine
+    # the over-relaxation weight of iterated rungs (1: plain Gauss-Seidel), from the key
+    # for results written before it was a label
+    rx = df["key"].astype(str).str.extract(r"relaxation=([0-9.eE+-]+)")[0].astype(float)
+    if "relaxation" in df:
+        rx = df["relaxation"].astype(float).fillna(rx)
+    df["relaxation"] = rx.fillna(1.0)
+    if "gs_iterations_per_step" not in df:
+        df["gs_iterations_per_step"] = np.nan
     cost = df["cpu_time"] if "cpu_time" in df else df["wall_time"]
     df["wall_per_strain"] = cost / window_strain
     df["projected_wall_time"] = df["wall_per_strain"] * project_strain
@@ -216,14 +225,15 @@ def analyse(df: pd.DataFrame, window_strain: float, project_strain: float,
 
 def rung_table(df: pd.DataFrame) -> pd.DataFrame:
     """One row per rung: mean error over windows and its spread, cost, stability."""
-    keys = ["integrator", "dt", "tolerance", "control", "iterations", "implicit_repulsion",
-            "is_reference"]
+    keys = ["integrator", "dt", "tolerance", "control", "iterations", "relaxation",
+            "implicit_repulsion", "is_reference"]
     g = df.groupby([k for k in keys if k in df], dropna=False)
     t = g.agg(error=("error_eta_r", "mean"), error_spread=("error_eta_r", "std"),
               eta_r=("eta_r", "mean"), N1=("N1", "mean"), N2=("N2", "mean"),
               ms_per_step=("cpu_ms_per_step" if "cpu_ms_per_step" in df else "ms_per_step",
                            "median"),
               sweeps_per_step=("sweeps_per_step", "mean"),
+              gs_iterations_per_step=("gs_iterations_per_step", "mean"),
               n_neigh=("n_neigh", "mean"),
               wall_per_strain=("wall_per_strain", "median"),
               projected_wall_time=("projected_wall_time", "median"),
@@ -252,8 +262,16 @@ def speedups(table: pd.DataFrame, levels=(0.05, 0.01)) -> list[dict]:
             row["speedup_measured"] = float(vv["wall_per_strain"] / si["wall_per_strain"])
             nn = float(si["n_neigh"]) if np.isfinite(si["n_neigh"]) else 6.0
             steps_ratio = float(si["dt"] / vv["dt"])
-            row["speedup_predicted"] = float((113 * nn + 6) * steps_ratio /
-                                             (142 * nn * max(float(si["sweeps_per_step"]), 1)))
+            # pair passes per step: sweeps, each iterated (Gauss-Seidel) as often as it
+            # took; Sec. 3.1 counts one
+            passes = max(float(si["sweeps_per_step"]), 1.0)
+            gs = float(si.get("gs_iterations_per_step", np.nan))
+            if np.isfinite(gs) and gs > 0:
+                passes = gs
+            row["semi_implicit_pair_passes_per_step"] = passes
+            row["speedup_predicted_one_pass"] = float((113 * nn + 6) * steps_ratio /
+                                                      (142 * nn))
+            row["speedup_predicted"] = float((113 * nn + 6) * steps_ratio / (142 * nn * passes))
         out.append(row)
     return out
 
@@ -309,16 +327,21 @@ def report(df: pd.DataFrame, out: Path, meta: dict, project_strain: float) -> No
              f"Windows: {meta['windows']} of strain {meta['window_strain']} from pre-sheared "
              f"states (pre-shear {meta['preshear_strain']}, then every {meta['window_gap']}).",
              f"Reference: {meta['reference']}.", "",
-             "| integrator | dt | tol | control | GS iter. | implicit rep. | stable | "
+             "| integrator | dt | tol | control | GS max | omega | implicit rep. | stable | "
              "error eta_r | "
-             "± spread | eta_r | ms/step | sweeps/step | s per strain | "
+             "± spread | eta_r | CPU ms/step | sweeps/step | GS it./step | CPU s per strain | "
              f"projected to strain {project_strain} [min] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples():
-        lines.append(f"| {r.integrator} | {r.dt:g} | {r.tolerance:g} | {r.control} | "
-                     f"{r.iterations} | {r.implicit_repulsion} | {r.stable} | {r.error:.2%} | "
+        it = "" if r.iterations <= 1 else f"{r.gs_iterations_per_step:.1f}"
+        omega = "" if r.iterations <= 1 else f"{r.relaxation:g}"
+        control = r.control if isinstance(r.control, str) else ""
+        tol = "" if not np.isfinite(r.tolerance) else f"{r.tolerance:g}"
+        lines.append(f"| {r.integrator} | {r.dt:g} | {tol} | {control} | "
+                     f"{r.iterations} | {omega} | {r.implicit_repulsion} | {r.stable} | "
+                     f"{r.error:.2%} | "
                      f"{(r.error_spread if np.isfinite(r.error_spread) else 0):.2%} | "
-                     f"{r.eta_r:.3f} | {r.ms_per_step:.3g} | {r.sweeps_per_step:.2f} | "
+                     f"{r.eta_r:.3f} | {r.ms_per_step:.3g} | {r.sweeps_per_step:.2f} | {it} | "
                      f"{r.wall_per_strain:.3g} | {r.projected_wall_time / 60:.3g} |")
     lines += ["", "Speed-ups at equal accuracy (semi-implicit over Velocity-Verlet):", ""]
     for s in sp:
