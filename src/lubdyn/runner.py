@@ -272,6 +272,7 @@ class _Run:
         self.flushed = 0
         self.checkpoint_step = None
         self.wall_before = 0.0
+        self.cpu_before = 0.0
         self.steps_before = 0
         self.started = _now()
 
@@ -308,6 +309,7 @@ class _Run:
             "sample_columns": list(buf["columns"]),
             "samples_flushed": int(self.flushed),
             "wall_time_s": self.wall_before + sim.wall_time,
+            "cpu_time_s": self.cpu_before + sim.cpu_time,
             "steps_run": self.steps_before + sim.steps_run,
             "sweeps_spent": int(sim.sweeps_spent),
             "values": values,
@@ -342,6 +344,7 @@ class _Run:
         _restore_neighbour_list(sim, arrays, meta)
         sim.sweeps_spent = int(meta.get("sweeps_spent", 0))
         self.wall_before = float(meta.get("wall_time_s", 0.0))
+        self.cpu_before = float(meta.get("cpu_time_s", 0.0))
         self.steps_before = int(meta.get("steps_run", 0))
         if self.target is None:
             self.target = int(meta["target_step"])
@@ -412,6 +415,8 @@ class _Run:
             "strain": float(sim.strain),
             "dt": float(sim.integrator.dt),
             "wall_time_s": wall,
+            # CPU time of this process (one core's work, robust to other load)
+            "cpu_time_s": self.cpu_before + sim.cpu_time,
             "ms_per_step": sim.ms_per_step,
             "sweeps_per_step": (sim.sweeps_spent / st.step) if st.step else math.nan,
             "steady": steady,

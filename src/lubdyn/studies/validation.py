@@ -129,6 +129,7 @@ def _one(args) -> dict:
 
 def _flat(s: dict) -> dict:
     out = {"status": s.get("status"), "N": s.get("N"), "wall_time_s": s.get("wall_time_s"),
+           "cpu_time_s": s.get("cpu_time_s"),
            "ms_per_step": s.get("ms_per_step"), "strain_done": s.get("strain"),
            "sweeps_per_step": s.get("sweeps_per_step")}
     out.update(s.get("steady", {}))
