@@ -228,3 +228,27 @@ def test_ctrl_c_checkpoints_and_resumes(tmp_path, capsys):
     a, _, _ = load_state(full / "final_state.npz")
     b, _, _ = load_state(part / "final_state.npz")
     assert np.array_equal(a.positions, b.positions) and np.array_equal(a.omegas, b.omegas)
+
+
+def test_resume_is_bit_identical_with_an_adapting_skin(tmp_path):
+    """Fast shear: the adaptive skin changes at rebuilds before and after the
+    checkpoint; the resumed run still matches the uninterrupted one bit for bit."""
+    d = tiny_scene(flow={"shear_rate": 2.0},
+                   integrator={"type": "semi_implicit", "dt": 2e-3, "control": "fixed",
+                               "iterations": 5, "relaxation": 1.4})
+    scene = write_scene(tmp_path / "fast.toml", d)
+    full, part = tmp_path / "full", tmp_path / "part"
+    run_scene(scene, full, progress=False)
+    run_scene(scene, part, progress=False, until_step=110)
+    run_scene(scene, part, progress=False, resume=True)
+    a, _, _ = load_state(full / "final_state.npz")
+    b, _, _ = load_state(part / "final_state.npz")
+    assert np.array_equal(a.positions, b.positions)
+    assert np.array_equal(a.velocities, b.velocities)
+    ck = json.loads((part / "summary.json").read_text())
+    assert ck["status"] == "completed"
+    from lubdyn.scene import build_simulation, load_scene
+
+    sim = build_simulation(load_scene(scene))
+    sim.run(steps=200)
+    assert sim.model.neighbours.n_builds >= 4  # the skin did adapt along the way

@@ -46,3 +46,39 @@ def test_rebuild_on_displacement():
     st_.positions[0, 0] += 0.02    # now moved 0.21 > skin/2
     assert cl.update(st_)
     assert cl.n_builds == 2
+
+
+def test_adaptive_skin_adapts_and_never_misses_a_pair():
+    """Default (adaptive) skin: it moves within [reach/30, reach/6] as the list is
+    rebuilt, and at every step the candidates hold every pair within the reach."""
+    from lubdyn.scene import build_simulation
+
+    scene = {"box": {"lengths": [10.0, 10.0, 10.0], "boundary": "lees_edwards"},
+             "flow": {"shear_rate": 0.5}, "fluid": {"viscosity": 1.0},
+             "particles": {"phi": 0.3, "seed": 3},
+             "interactions": [{"type": "lubrication", "viscosity": 1.0, "cutoff": 3.0}],
+             "integrator": {"type": "semi_implicit", "dt": 2e-3, "control": "fixed",
+                            "iterations": 5}}
+    sim = build_simulation(scene)
+    nb = sim.model.neighbours
+    assert nb.adaptive
+    skins = set()
+    reach = 3.0
+    for _ in range(150):
+        sim.run(steps=1)
+        skins.add(round(nb.skin, 12))
+        st = sim.state
+        cand = set(zip(*[a.tolist() for a in nb.pairs], strict=True))
+        i, j = np.triu_indices(st.n, 1)
+        d = st.positions[i] - st.positions[j]
+        L = st.box.lengths
+        # minimum image with the Lees-Edwards offset across z
+        kz = np.round(d[:, 2] / L[2])
+        d[:, 2] -= kz * L[2]
+        d[:, 0] -= kz * st.le_offset
+        d[:, 0] -= L[0] * np.round(d[:, 0] / L[0])
+        d[:, 1] -= L[1] * np.round(d[:, 1] / L[1])
+        close = np.sqrt((d ** 2).sum(1)) < reach
+        assert all((a, b) in cand for a, b in zip(i[close], j[close], strict=True))
+    assert nb.n_builds >= 3 and len(skins) >= 2
+    assert all(reach / 30 - 1e-12 <= s <= reach / 6 + 1e-12 for s in skins)

@@ -90,7 +90,7 @@ MACHINE_KEYS = ("cpu_model", "cores_logical", "cores_physical", "cores_usable", 
 PAPER = {
     "size": 32.0, "phi": 0.40, "shear_rate": 0.052875, "viscosity": 8.46, "cutoff": 3.0,
     "regularisation": 1e-3, "f0": 8.4318e-3, "tau": 1000.0, "wall_gap_cutoff": 1.0,
-    "dt": 1e-4, "tolerance": 1e-3, "max_sweeps": 1024, "skin": 0.5, "min_gap": 0.01,
+    "dt": 1e-4, "tolerance": 1e-3, "max_sweeps": 1024, "skin": None, "min_gap": 0.01,
     "sample_every": 100,
 }
 SPHERE = 4.0 / 3.0 * math.pi
@@ -158,7 +158,9 @@ def make_scene(lengths=(32.0, 32.0, 32.0), n: int | None = None, phi: float = 0.
         "particles": particles,
         "interactions": inter,
         "integrator": integ,
-        "neighbours": {"type": "cell_list", "skin": p["skin"]},
+        # skin None: the adaptive default (rebuilds included in the timings)
+        "neighbours": ({"type": "cell_list"} if p["skin"] is None else
+                       {"type": "cell_list", "skin": p["skin"]}),
         "run": {"steps": 1},
         "output": {"sample_every": sample_every},
     }

@@ -165,7 +165,12 @@ def _restore_neighbour_list(sim, arrays: dict, meta: dict) -> None:
     at = sim.state.copy()
     at.positions = np.array(ref, dtype=float)
     at.le_offset = float(meta.get("neighbours_ref_offset", 0.0))
+    saved = meta.get("neighbours_state", {})
+    if "skin" in saved and hasattr(nb, "load_state_dict"):
+        nb.load_state_dict({"skin": saved["skin"]})  # the skin the list was built with
     nb.build(at)
+    if saved and hasattr(nb, "load_state_dict"):
+        nb.load_state_dict(saved)
 
 
 # ---------------------------------------------------------------------------- callbacks
@@ -318,6 +323,9 @@ class _Run:
         }
         if nb_ref is not None:
             meta["neighbours_ref_offset"] = nb_ref[1]
+            nb = sim.model.neighbours
+            if hasattr(nb, "state_dict"):
+                meta["neighbours_state"] = nb.state_dict()
         save_checkpoint(self.path("checkpoint.npz"), arrays, meta)
         self.checkpoint_step = int(sim.state.step)
 

@@ -20,8 +20,16 @@ def _store_wrapped(pos, vel, p, x, y, z, lx, ly, lz, periodic_z, le_offset, le_d
             z += lz
             x += le_offset
             vel[p, 0] += le_dv
-    x -= lx * np.floor(x / lx)
-    y -= ly * np.floor(y / ly)
+    # a step moves far less than a box length: one conditional shift, no division
+    # (the floor form only for positions that are far out, e.g. after an LE shift)
+    if x >= lx or x < 0.0:
+        x -= lx * np.floor(x / lx)
+        if x >= lx:  # x / lx rounded up to the next integer: x was just below 0
+            x -= lx
+    if y >= ly or y < 0.0:
+        y -= ly * np.floor(y / ly)
+        if y >= ly:
+            y -= ly
     pos[p, 0] = x
     pos[p, 1] = y
     pos[p, 2] = z

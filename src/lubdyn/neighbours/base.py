@@ -14,6 +14,13 @@ skin since the last build, or, with a Lees-Edwards offset, when twice the larges
 displacement plus the change of the offset exceeds the skin (the distance of a pair
 across the sheared boundary changes by up to that much), so between rebuilds no
 pair within ``r_reach`` is missed.
+
+The skin is fixed when given. By default it adapts: it starts at a tenth of the
+reach and, at every rebuild, is set so that the next rebuild comes after about
+``rebuild_target`` steps at the displacement rate just observed, within
+[reach/30, reach/6]. Small time steps get a thin skin (fewer candidate pairs),
+large ones a thick skin (fewer rebuilds). The choice depends on the trajectory
+only, so runs stay reproducible; checkpoints carry it.
 """
 
 from __future__ import annotations
@@ -94,15 +101,23 @@ class NeighbourFinder(abc.ABC):
 
     Parameters
     ----------
-    skin : extra list radius [length] (default 0.3)
+    skin : extra list radius [length]; None (default): adaptive, see the module
+        docstring
+    rebuild_target : steps between rebuilds the adaptive skin aims at (default 100)
     """
 
     registered_name = ""
 
-    def __init__(self, skin: float = 0.3):
-        if not (np.isfinite(skin) and skin >= 0):
+    def __init__(self, skin: float | None = None, rebuild_target: int = 100):
+        if skin is not None and not (np.isfinite(skin) and skin >= 0):
             raise ValueError(f"skin must be a non-negative number, got {skin!r}")
-        self.skin = float(skin)
+        if int(rebuild_target) < 1:
+            raise ValueError(f"rebuild_target must be >= 1, got {rebuild_target!r}")
+        self.adaptive = skin is None
+        self.skin = 0.3 if skin is None else float(skin)
+        self.rebuild_target = int(rebuild_target)
+        self._since = 0       # list updates since the last build
+        self._consumed = 0.0  # skin used up when the rebuild was triggered
         self.pairs_i = np.zeros(0, np.int64)
         self.pairs_j = np.zeros(0, np.int64)
         self.n_pairs = 0
@@ -117,6 +132,9 @@ class NeighbourFinder(abc.ABC):
         """Set the largest centre distance [length] at which any pair interacts."""
         self._reach = float(reach)
         self._ref_pos = None
+        if self.adaptive:
+            self.skin = 0.1 * self._reach
+            self._since = 0
 
     @property
     def list_radius(self) -> float:
@@ -128,20 +146,21 @@ class NeighbourFinder(abc.ABC):
         lx, ly, lz = state.box.lengths
         d2 = max_displacement_sq(state.positions, self._ref_pos, lx, ly, lz,
                                  state.box.periodic_z)
-        half = 0.5 * self.skin
-        if d2 > half * half:
-            return True
-        # a pair across the sheared z boundary also moves by the change of the offset:
-        # its distance changes by at most 2 d_max + |d offset|, which must stay <= skin
-        doff = abs(state.le_offset - self._ref_offset)
-        if doff == 0.0:
-            return False
-        return 2.0 * float(np.sqrt(d2)) + doff > self.skin
+        # a pair's distance changes by at most 2 d_max, and across the sheared z
+        # boundary also by the change of the offset; that must stay <= skin
+        used = 2.0 * float(np.sqrt(d2)) + abs(state.le_offset - self._ref_offset)
+        self._consumed = used
+        return used > self.skin
 
     def update(self, state) -> bool:
         """Rebuild if needed; return True when the list was rebuilt."""
+        self._since += 1
         if not self.needs_rebuild(state):
             return False
+        if self.adaptive and self._ref_pos is not None and self._since > 0:
+            rate = self._consumed / self._since  # skin used per step
+            lo, hi = self._reach / 30.0, self._reach / 6.0
+            self.skin = float(min(hi, max(lo, rate * self.rebuild_target)))
         self.build(state)
         return True
 
@@ -154,6 +173,7 @@ class NeighbourFinder(abc.ABC):
         self.pairs_j[:n] = self.pairs_j[:n][order]
         self._ref_pos = state.positions.copy()
         self._ref_offset = state.le_offset
+        self._since = 0
         self.n_builds += 1
 
     @abc.abstractmethod
@@ -166,4 +186,12 @@ class NeighbourFinder(abc.ABC):
         return self.pairs_i[: self.n_pairs], self.pairs_j[: self.n_pairs]
 
     def state_dict(self) -> dict:
-        return {}
+        """What a checkpoint needs besides the reference positions: the skin of the
+        current list and the steps since it was built."""
+        return {"skin": self.skin, "since": self._since}
+
+    def load_state_dict(self, d: dict) -> None:
+        if "skin" in d:
+            self.skin = float(d["skin"])
+        if "since" in d:
+            self._since = int(d["since"])
