@@ -62,9 +62,10 @@ class SemiImplicit(Integrator):
         (default: ``tolerance``) times ``gdot a`` (angular: times ``gdot``). This is
         what keeps stiff force chains stable at large dt.
     relaxation : over-relaxation weight omega of the iterated Gauss-Seidel impulses
-        (default 1, plain Gauss-Seidel; 0 < omega < 2 keeps the same converged step,
-        omega ~ 1.5 typically needs fewer iterations on dense suspensions). Ignored
-        with ``iterations = 1``.
+        (default 1.4; 1 is plain Gauss-Seidel; any 0 < omega < 2 has the same
+        converged step). On dense suspensions 1.4 needs about 1.5x fewer iterations
+        than 1 and stays stable at looser iteration tolerances (docs/accuracy-cost.md).
+        Ignored with ``iterations = 1``.
     gap_limit : largest fraction of a gap (pair or wall) that may close within one
         step (default 0.5; 0 switches the limiter off). See
         :mod:`lubdyn.integrators.pair_algebra`.
@@ -77,7 +78,7 @@ class SemiImplicit(Integrator):
                  n_sweep: int = 1, picard_tolerance: float = 1e-6, max_picard: int = 50,
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int = 1,
-                 iteration_tolerance: float | None = None, relaxation: float = 1.0):
+                 iteration_tolerance: float | None = None, relaxation: float = 1.4):
         super().__init__(dt)
         if not (np.isfinite(relaxation) and 0.0 < relaxation < 2.0):
             raise ValueError(f"relaxation must be in (0, 2), got {relaxation!r}")
