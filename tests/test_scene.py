@@ -77,7 +77,9 @@ def test_defaults_filled():
     r = s.resolved
     assert r["interactions"][0]["viscosity"] == 8.46  # from [fluid]
     assert r["interactions"][0]["regularisation"] == 1e-3
-    assert r["neighbours"]["type"] == "cell_list" and r["neighbours"]["skin"] > 0
+    # the skin adapts unless given (no default value is written into the scene)
+    assert r["neighbours"]["type"] == "cell_list" and "skin" not in r["neighbours"]
+    assert r["neighbours"]["rebuild_target"] == 100
     assert [o["type"] for o in r["observables"]] == [
         "shear_rate", "stress", "wall_stress", "diagnostics", "velocity_profile"]
     assert all(o["every"] == 10 for o in r["observables"])

@@ -21,7 +21,8 @@ from pathlib import Path
 from lubdyn.scene import load_scene
 from lubdyn.studies.accuracy_cost import accuracy_cost_study
 
-IT = {"type": "semi_implicit", "control": "fixed", "iterations": 30}
+# plain Gauss-Seidel (omega = 1, as these rungs first ran; the default is now 1.4)
+IT = {"type": "semi_implicit", "control": "fixed", "iterations": 30, "relaxation": 1.0}
 ITERATED = [
     {**IT, "dt": 1e-2, "tolerance": 1e-2},
     {**IT, "dt": 5e-3, "tolerance": 1e-2},
@@ -60,11 +61,11 @@ EXPLICIT_FAST_FAIL = [
 ]
 EXPLICIT_SLOW = [
     {"type": "velocity_verlet", "dt": 2e-5},
-    {"type": "euler", "dt": 2e-5},
 ]
+EULER_SLOW = [{"type": "euler", "dt": 2e-5}]  # run at phi = 0.30 only (CPU budget)
 REFERENCE = {"type": "velocity_verlet", "dt": 1e-5}
 # cheap and most informative first: a session may stop the study part-way
-LADDER = ITERATED + EXPLICIT_FAST_FAIL + PUBLISHED + EXPLICIT_SLOW + RELAXED
+LADDER = ITERATED + RELAXED + EXPLICIT_FAST_FAIL + EXPLICIT_SLOW + PUBLISHED
 EXTRA_040 = ITERATED[:4] + [ITERATED[-1]] + RELAXED
 
 
@@ -84,8 +85,9 @@ def main(argv):
                                        "tolerance": 1e-4})
         return
     out = root / f"phi{round(phi * 100):03d}"
+    ladder = LADDER + (EULER_SLOW if round(phi, 2) == 0.30 else [])
     accuracy_cost_study(resolved, out, workers=1, windows=2, window_strain=0.1,
-                        ladder=LADDER, reference=REFERENCE)
+                        ladder=ladder, reference=REFERENCE)
 
 
 if __name__ == "__main__":

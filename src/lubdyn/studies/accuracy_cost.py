@@ -87,7 +87,10 @@ QUICK_REFERENCE = {"type": "semi_implicit", "dt": 1e-4, "tolerance": 1e-4}
 
 
 def rung_key(rung: dict, window: int) -> str:
-    parts = [rung["type"]] + [f"{k}={rung[k]}" for k in sorted(rung) if k != "type"]
+    # relaxation 1 (plain Gauss-Seidel) is left out: the keys of rungs run before the
+    # option existed stay valid
+    parts = [rung["type"]] + [f"{k}={rung[k]}" for k in sorted(rung)
+                              if k != "type" and not (k == "relaxation" and rung[k] == 1.0)]
     return "|".join(parts) + f"|w{window}"
 
 
@@ -369,7 +372,8 @@ def docs_page(study_dirs: dict, path, project_strain: float = 10.56) -> str:
              "`lubdyn study accuracy-cost SCENE --out DIR` (finished rungs are skipped).", "",
              "Method: every rung starts from the same pre-sheared state and integrates the "
              "same strain window; its error is the relative difference of the window-mean "
-             "eta_r from the reference rung (semi-implicit, smallest dt, tight tolerance); "
+             "eta_r from the reference rung named in each section (the finest run, checked "
+             "against the next finest); "
              "with two windows the spread of the error over windows shows which "
              "differences are resolved. Cost is the CPU time of the single-threaded run "
              "(one core), per unit strain, projected to the paper's Table 3 run "
@@ -379,10 +383,11 @@ def docs_page(study_dirs: dict, path, project_strain: float = 10.56) -> str:
         folder = Path(folder)
         rep = folder / "report.md"
         if not rep.exists():
-            lines += [f"## phi = {phi}", "", "(study not finished in this session)", ""]
+            lines += [f"## phi = {float(phi):.2f}", "", "(study not finished in this session)",
+                      ""]
             continue
         body = rep.read_text().splitlines()
-        lines += [f"## phi = {phi}", ""] + body[1:] + [""]
+        lines += [f"## phi = {float(phi):.2f}", ""] + body[1:] + [""]
         rel = folder.relative_to(path.parent) if folder.is_relative_to(path.parent) else folder
         lines += [f"![Pareto plot phi = {phi}]({rel}/pareto.png)", ""]
         paper = PAPER_TABLE3.get(round(float(phi), 2))

@@ -276,11 +276,14 @@ def docs_page(out_dir, path) -> str:
              "`results.csv` alone).", "",
              "Set-up: the paper's simple shear test between walls (eta = 8.46, input rate "
              "0.052875, F0 = 8.4318e-3, tau = 1000, r_delta = 0.001 a), semi-implicit "
-             "integrator at dt = 1e-3 (ten times the paper's; simulation units) in its "
-             "iterated mode (`control = \"fixed\", iterations = 30`, tolerance 1e-3): the "
-             "accuracy-cost study (docs/accuracy-cost.md) finds its eta_r within 0.01 % of "
-             "the converged reference at phi = 0.40. Each run to strain 10, averaged from "
-             "strain 2 on; error bars are blocking standard errors of the mean.", "",
+             "integrator in its iterated mode (`control = \"fixed\", iterations = 30`, "
+             "iteration tolerance 1e-3). Box 32 runs: dt = 5e-3 (fifty times the paper's "
+             "1e-4, simulation units) with over-relaxation 1.4; the accuracy-cost study "
+             "(docs/accuracy-cost.md) finds this rung within 0.01 % of the converged "
+             "reference in eta_r at phi = 0.30, 0.40 and 0.45. Box 16 runs (and the first "
+             "box 32 runs at phi <= 0.20, kept for comparison): dt = 1e-3, plain "
+             "Gauss-Seidel. Each run to strain 10, averaged from strain 2 on; error bars "
+             "are blocking standard errors of the mean.", "",
              "lubdyn's eta_r is the particle stress of the paper's Eq. (33) (lubrication "
              "and repulsion only, in the bulk slab, divided by eta times the *effective* "
              "bulk shear rate); the plots add the solvent's 1 to compare with the "
