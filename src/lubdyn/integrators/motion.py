@@ -7,19 +7,20 @@ import numpy as np
 
 
 @nb.njit(cache=True, inline="always")
-def _store_wrapped(pos, vel, p, x, y, z, lx, ly, lz, periodic_z, le_offset, le_dv):
-    """Store the new position of particle p wrapped into the box; a particle crossing
-    a Lees-Edwards boundary in z is shifted by the offset in x and by ``le_dv`` in
-    v_x."""
+def _wrap(x, y, z, lx, ly, lz, periodic_z, le_offset, le_dv):
+    """A new position wrapped into the box, and the x-velocity change of a particle
+    crossing a Lees-Edwards boundary in z (shifted by the offset in x and by
+    ``le_dv`` in v_x). Scalars only, so that it compiles into the caller's loop."""
+    dvx = 0.0
     if periodic_z:
         if z >= lz:
             z -= lz
             x -= le_offset
-            vel[p, 0] -= le_dv
+            dvx = -le_dv
         elif z < 0.0:
             z += lz
             x += le_offset
-            vel[p, 0] += le_dv
+            dvx = le_dv
     # a step moves far less than a box length: one conditional shift, no division
     # (the floor form only for positions that are far out, e.g. after an LE shift)
     if x >= lx or x < 0.0:
@@ -30,9 +31,7 @@ def _store_wrapped(pos, vel, p, x, y, z, lx, ly, lz, periodic_z, le_offset, le_d
         y -= ly * np.floor(y / ly)
         if y >= ly:
             y -= ly
-    pos[p, 0] = x
-    pos[p, 1] = y
-    pos[p, 2] = z
+    return x, y, z, dvx
 
 
 @nb.njit(cache=True)
@@ -45,10 +44,13 @@ def advance_positions(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv):
         v2 = vel[p, 0] * vel[p, 0] + vel[p, 1] * vel[p, 1] + vel[p, 2] * vel[p, 2]
         if not (v2 <= vmax2):  # also catches NaN
             vmax2 = v2
-        x = pos[p, 0] + dt * vel[p, 0]
-        y = pos[p, 1] + dt * vel[p, 1]
-        z = pos[p, 2] + dt * vel[p, 2]
-        _store_wrapped(pos, vel, p, x, y, z, lx, ly, lz, periodic_z, le_offset, le_dv)
+        x, y, z, dvx = _wrap(pos[p, 0] + dt * vel[p, 0], pos[p, 1] + dt * vel[p, 1],
+                             pos[p, 2] + dt * vel[p, 2], lx, ly, lz, periodic_z, le_offset,
+                             le_dv)
+        pos[p, 0] = x
+        pos[p, 1] = y
+        pos[p, 2] = z
+        vel[p, 0] += dvx
     return vmax2
 
 
@@ -62,10 +64,14 @@ def advance_positions_quadratic(pos, vel, force, inv_m, dt, lx, ly, lz, periodic
         if not (v2 <= vmax2):
             vmax2 = v2
         c = 0.5 * dt * dt * inv_m[p]
-        x = pos[p, 0] + dt * vel[p, 0] + c * force[p, 0]
-        y = pos[p, 1] + dt * vel[p, 1] + c * force[p, 1]
-        z = pos[p, 2] + dt * vel[p, 2] + c * force[p, 2]
-        _store_wrapped(pos, vel, p, x, y, z, lx, ly, lz, periodic_z, le_offset, le_dv)
+        x, y, z, dvx = _wrap(pos[p, 0] + dt * vel[p, 0] + c * force[p, 0],
+                             pos[p, 1] + dt * vel[p, 1] + c * force[p, 1],
+                             pos[p, 2] + dt * vel[p, 2] + c * force[p, 2],
+                             lx, ly, lz, periodic_z, le_offset, le_dv)
+        pos[p, 0] = x
+        pos[p, 1] = y
+        pos[p, 2] = z
+        vel[p, 0] += dvx
     return vmax2
 
 
