@@ -201,10 +201,11 @@ def test_sweep_kernels_with_overflow_block_identical():
                 else:
                     pa.sweep_pairs_rot(*rot, *tail)
                     pa.sweep_pairs_trans(n, *trans)
+            bound = np.full(1, np.inf)
             c = (pk.project_gap_limits_parallel(3, offsets, 1, pi, pj, e, shift, gap, v, inv_m,
-                                                 10.0, accumulate, imp, 1e-3) if par else
+                                                 10.0, accumulate, imp, 1e-3, bound) if par else
                  pa.project_gap_limits(n, pi, pj, e, shift, gap, v, inv_m, 10.0, accumulate,
-                                       imp, 1e-3, np.full(1, np.inf)))
+                                       imp, 1e-3, bound))
             force, torque = np.zeros((npart, 3)), np.zeros((npart, 3))
             pf = np.zeros((n, 3))
             if par:
@@ -214,6 +215,6 @@ def test_sweep_kernels_with_overflow_block_identical():
             else:
                 pa.explicit_pair_forces(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, v,
                                         w, True, force, torque, True, pf)
-            out.append((v, w, imp, store, vt, imp_t, store_t, c, force, torque, pf))
+            out.append((v, w, imp, store, vt, imp_t, store_t, c, bound, force, torque, pf))
         for x, y in zip(*out, strict=True):
             assert np.array_equal(x, y)

@@ -168,13 +168,12 @@ def sweep_pairs_trans_parallel(nt, offsets, min_block, pi, pj, e, shift, sq, sh,
 
 @nb.njit(parallel=True, cache=True)
 def project_gap_limits_parallel(nt, offsets, min_block, pi, pj, e, shift, gap, vel, inv_m,
-                                limit, accumulate, imp, h_total):
+                                limit, accumulate, imp, h_total, bound):
     """:func:`~lubdyn.integrators.pair_algebra.project_gap_limits`, parallel within
-    each colour; returns the number of pairs corrected."""
+    each colour; returns the number of pairs corrected and lowers ``bound[0]`` to
+    the smallest certified post-step gap, as the serial pass does."""
     count = 0
     part = np.zeros(nt, np.int64)
-    # the gap bound is not collected across threads (the caller does not certify)
-    bound = np.full(1, np.inf)
     bounds = np.full((nt, 1), np.inf)
     for c in range(offsets.shape[0] - 1):
         a = offsets[c]
@@ -194,6 +193,9 @@ def project_gap_limits_parallel(nt, offsets, min_block, pi, pj, e, shift, gap, v
                                          h_total, bounds[t])
         for t in range(nt):
             count += part[t]
+    for t in range(nt):
+        if bounds[t, 0] < bound[0]:
+            bound[0] = bounds[t, 0]
     return count
 
 

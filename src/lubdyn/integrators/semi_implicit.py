@@ -248,8 +248,8 @@ class SemiImplicit(Integrator):
                 bound[0] = np.inf
                 if gn and coff is not None:
                     c += project_gap_limits_parallel(nt, coff, mb, g.i, g.j, g.e, g.shift, g.s,
-                                                     v, inv_m, lim, accumulate, imp, self.dt)
-                    bound[0] = -np.inf
+                                                     v, inv_m, lim, accumulate, imp, self.dt,
+                                                     bound)
                 elif gn:
                     c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
                                             accumulate, imp, self.dt, bound)
