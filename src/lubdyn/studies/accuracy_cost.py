@@ -279,41 +279,67 @@ def speedups(table: pd.DataFrame, levels=(0.05, 0.01)) -> list[dict]:
     return out
 
 
+def _family(r) -> str:
+    """Plot family of a rung: integrator, and for the semi-implicit one its mode."""
+    if r["integrator"] != "semi_implicit":
+        return r["integrator"].replace("_", " ")
+    if int(r.get("iterations", 1)) <= 1:
+        return "semi-implicit, sub-stepped (published)"
+    omega = float(r.get("relaxation", 1.0))
+    return f"semi-implicit, iterated, omega {omega:g}"
+
+
 def pareto_plot(table: pd.DataFrame, path, title: str = "") -> None:
+    """Error against cost, one marker family per scheme (labels: dt), the lower-left
+    envelope of each family drawn; unstable rungs as crosses along the top."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
-    styles = {"semi_implicit": ("C0", "o"), "velocity_verlet": ("C3", "s"), "euler": ("C2", "^")}
-    t = table[~table["is_reference"].astype(bool)]
-    top = np.nanmax(t["error"]) if np.isfinite(np.nanmax(t["error"].to_numpy(float))) else 1.0
-    for integ, (c, m) in styles.items():
-        s = t[(t["integrator"] == integ)]
-        ok = s[s["stable"]].sort_values("wall_per_strain")
+    fig, ax = plt.subplots(figsize=(7.2, 5.0))
+    t = table[~table["is_reference"].astype(bool)].copy()
+    if not len(t):
+        plt.close(fig)
+        return
+    t["family"] = [_family(r) for _, r in t.iterrows()]
+    floor = 1e-5
+    top = np.nanmax(t["error"].to_numpy(float))
+    top = top if np.isfinite(top) else 0.05
+    markers = "osD^v<>p"
+    for k, (fam, g) in enumerate(sorted(t.groupby("family"), key=lambda x: x[0])):
+        c, m = f"C{k}", markers[k % len(markers)]
+        ok = g[g["stable"]].sort_values("wall_per_strain")
         if len(ok):
-            ax.errorbar(ok["wall_per_strain"], ok["error"].clip(lower=1e-5),
-                        yerr=ok["error_spread"].fillna(0), color=c, marker=m, ls="-",
-                        label=integ.replace("_", " "), capsize=2)
-            for r in ok.itertuples():
-                lab = f"{r.dt:g}" + (f", tol {r.tolerance:g}" if integ == "semi_implicit" else "")
-                ax.annotate(lab, (r.wall_per_strain, max(r.error, 1e-5)), fontsize=6,
-                            xytext=(3, 3), textcoords="offset points")
-        bad = s[~s["stable"]]
+            err = ok["error"].clip(lower=floor)
+            ax.errorbar(ok["wall_per_strain"], err, yerr=ok["error_spread"].fillna(0), color=c,
+                        marker=m, ls="none", label=fam, capsize=2, ms=5)
+            # lower-left envelope: the cheapest rung at each accuracy
+            env_x, env_y, best = [], [], np.inf
+            for x, y in zip(ok["wall_per_strain"], err, strict=True):
+                if y < best:
+                    env_x.append(x)
+                    env_y.append(y)
+                    best = y
+            ax.plot(env_x, env_y, color=c, lw=0.8, alpha=0.6)
+            for r, y in zip(ok.itertuples(), err, strict=True):
+                ax.annotate(f"{r.dt:g}", (r.wall_per_strain, y), fontsize=6, color=c,
+                            xytext=(3, 2), textcoords="offset points")
+        bad = g[~g["stable"]]
         if len(bad):
-            ax.scatter(bad["wall_per_strain"], np.full(len(bad), 2 * top), color=c, marker="x",
-                       s=60, label=f"{integ.replace('_', ' ')} unstable")
+            ax.scatter(bad["wall_per_strain"], np.full(len(bad), 2.5 * max(top, 0.05)),
+                       color=c, marker="x", s=40)
+    ax.scatter([], [], color="k", marker="x", s=40, label="unstable (at its CPU time)")
     for lev in (0.05, 0.01):
         ax.axhline(lev, color="grey", lw=0.8, ls=":")
-        ax.text(0.02, lev, f"{lev:.0%}", transform=ax.get_yaxis_transform(), fontsize=7,
+        ax.text(0.01, lev, f"{lev:.0%}", transform=ax.get_yaxis_transform(), fontsize=7,
                 va="bottom", color="grey")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("CPU time per unit strain [s] (one core)")
-    ax.set_ylabel("relative error in eta_r against the reference")
+    ax.set_ylabel(f"relative error in eta_r against the reference (floor {floor:g})")
     ax.set_title(title or "accuracy against cost")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
