@@ -300,3 +300,14 @@ def test_full_case_is_stable_at_dt_1e3_iterated(name):
         assert row["strain_run"] >= case.strain - 1e-9
     if case.from_above:
         assert row["final_gap_over_h_eq"] == pytest.approx(1.0, rel=1e-3)
+
+
+def test_remedies_name_the_knobs_of_the_integrator():
+    from lubdyn.integrators.explicit import VelocityVerlet
+    from lubdyn.integrators.semi_implicit import SemiImplicit
+
+    it = SemiImplicit(5e-3, control="fixed", iterations=30, tolerance=1e-2).remedy()
+    assert "dt (now 0.005)" in it and "iteration tolerance (now 0.01)" in it
+    assert "iterations = 30" in SemiImplicit(1e-3, implicit_repulsion=False).remedy()
+    assert "implicit_repulsion = true" in SemiImplicit(1e-3, implicit_repulsion=False).remedy()
+    assert "semi-implicit" in VelocityVerlet(1e-4).remedy()

@@ -184,18 +184,21 @@ class Simulation:
         return self.buffer.frame()
 
     # -- health ------------------------------------------------------------------
+    def _remedy(self) -> str:
+        integ = self.integrator
+        return integ.remedy() if hasattr(integ, "remedy") else f"Reduce dt (now {integ.dt:g})."
+
     def _check(self, info, exact: bool = True) -> None:
         st = self.state
         vmax = info.max_speed
-        remedy = (f"Reduce dt (now {self.integrator.dt:g}) or use the semi-implicit "
-                  "integrator with implicit repulsion.")
         if not np.isfinite(vmax):
             bad = np.where(~np.all(np.isfinite(st.velocities), axis=1))[0][:4]
-            raise InstabilityError("non-finite velocity", st.step, st.time, bad, None, remedy)
+            raise InstabilityError("non-finite velocity", st.step, st.time, bad, None,
+                                   self._remedy())
         if vmax > self.speed_limit:
             p = int(np.argmax(np.einsum("ij,ij->i", st.velocities, st.velocities)))
             raise InstabilityError(f"runaway speed {vmax:.3g} (limit {self.speed_limit:.3g})",
-                                   st.step, st.time, (p,), None, remedy)
+                                   st.step, st.time, (p,), None, self._remedy())
         # gaps at the positions this step produced: from the integrator when it has
         # them, skipped when it proved them all above a floor (and nobody reads
         # them this step), else recomputed
@@ -207,12 +210,14 @@ class Simulation:
         else:
             (gap, pair), (wgap, wp) = self.model.gaps_now(st)
         if gap <= 0.0:
-            raise InstabilityError("particle overlap", st.step, st.time, pair, gap, remedy)
+            raise InstabilityError("particle overlap", st.step, st.time, pair, gap,
+                                   self._remedy())
         if wgap <= 0.0:
             if not self.model.has_wall_pairs:
-                remedy = "Add wall repulsion/lubrication or reduce dt."
+                raise InstabilityError("particle crossed a wall", st.step, st.time, (wp,),
+                                       wgap, "Add wall repulsion/lubrication or reduce dt.")
             raise InstabilityError("particle crossed a wall", st.step, st.time, (wp,), wgap,
-                                   remedy)
+                                   self._remedy())
 
     # -- running -----------------------------------------------------------------
     def _due(self, step: int) -> list[Observable]:

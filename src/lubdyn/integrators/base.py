@@ -50,6 +50,11 @@ class Integrator(abc.ABC):
     def setup(self, model, state) -> None:
         """Called once before the first step."""
 
+    def remedy(self) -> str:
+        """What to change when a run with this integrator becomes unstable."""
+        return (f"Reduce dt (now {self.dt:g}) or use the semi-implicit integrator "
+                "(iterations > 1 for large dt).")
+
     @abc.abstractmethod
     def step(self, state, model, want_pair_forces: bool = False) -> StepInfo:
         """Advance ``state`` in place by ``dt``."""

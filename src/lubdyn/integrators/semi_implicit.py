@@ -130,6 +130,17 @@ class SemiImplicit(Integrator):
         self.control.omega_floor = self.control.velocity_floor / max(float(state.radii.mean()),
                                                                       1e-300)
 
+    def remedy(self) -> str:
+        if self.iterations > 1:
+            return (f"Reduce dt (now {self.dt:g}) or the iteration tolerance (now "
+                    f"{self.iteration_tolerance:g}), or allow more iterations (now "
+                    f"{self.iterations}); relaxation = 1.4 (the default; now "
+                    f"{self.relaxation:g}) also helps.")
+        text = f"Reduce dt (now {self.dt:g}) or iterate the coupled step (iterations = 30)"
+        if not self.implicit_repulsion:
+            text += " with implicit_repulsion = true"
+        return text + "."
+
     def describe(self) -> dict:
         return {**super().describe(), "control": self.control.describe(),
                 "implicit_repulsion": self.implicit_repulsion, "gap_limit": self.gap_limit,
