@@ -7,6 +7,7 @@ a run with the shortcut is bit for bit the run without it.
 """
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -121,3 +122,36 @@ def test_velocity_verlet_reports_the_gaps_at_the_new_positions():
         (g2, pair2), (wg2, wp2) = sim.model.gaps_now(sim.state)
         assert np.isclose(g, g2, rtol=1e-12, atol=1e-14) and set(pair) == set(pair2)
         assert np.isclose(wg, wg2, rtol=1e-12, atol=1e-14) and wp == wp2
+
+
+def _pressed_column(gap_aware: bool) -> dict:
+    """Four spheres stacked on the bottom wall at gaps of 1e-4, pushed down hard,
+    with a step far too large and an iteration tolerance far too loose."""
+    pos = [[4.0, 4.0, 1.0 + 1e-4 * (k + 1) + 2.0 * k] for k in range(4)]
+    return {"box": {"lengths": [8.0, 8.0, 12.0], "boundary": "walls"},
+            "flow": {"shear_rate": 0.0}, "fluid": {"viscosity": 1.0},
+            "particles": {"positions": pos, "radius": 1.0, "rotation": True},
+            "interactions": [{"type": "lubrication", "viscosity": 1.0},
+                             {"type": "repulsion", "f0": 1e-2, "tau": 1000.0, "walls": True},
+                             {"type": "wall_lubrication", "viscosity": 1.0},
+                             {"type": "constant_force", "force": [0.0, 0.0, -50.0]}],
+            "integrator": {"type": "semi_implicit", "dt": 1e-2, "control": "fixed",
+                           "iterations": 30, "tolerance": 0.3, "relaxation": 1.0,
+                           "gap_aware": gap_aware, "velocity_scale": 1.0}}
+
+
+def test_gap_aware_iteration_resolves_what_the_velocity_test_misses():
+    """A velocity change below the tolerance says nothing about a pair at a tiny
+    gap: stopped there, the limiter clamps every step and the column collapses;
+    iterating until the limiter would not act keeps every gap open."""
+    from lubdyn.errors import InstabilityError
+
+    plain = build_simulation(load_scene(_pressed_column(False)))
+    with pytest.raises(InstabilityError):
+        plain.run(steps=300)
+    assert plain.integrator.limited > 0
+    aware = build_simulation(load_scene(_pressed_column(True)))
+    aware.run(steps=300)
+    (gap, _), (wall_gap, _) = aware.model.gaps_now(aware.state)
+    assert gap > 1e-6 and wall_gap > 1e-6
+    assert aware.integrator.limited == 0 and aware.integrator.gap_extensions > 0

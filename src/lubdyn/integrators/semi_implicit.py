@@ -66,6 +66,11 @@ class SemiImplicit(Integrator):
         converged step). On dense suspensions 1.4 needs about 1.5x fewer iterations
         than 1 and stays stable at looser iteration tolerances (docs/accuracy-cost.md).
         Ignored with ``iterations = 1``.
+    gap_aware : iterated step only (default True): the iteration counts as converged
+        only when the gap limiter would not act, i.e. when no gap closes by more
+        than ``gap_limit`` of itself; otherwise it goes on, up to twice
+        ``iterations``. A converged velocity change says nothing about a pair at a
+        gap of 1e-7 a; this does.
     gap_limit : largest fraction of a gap (pair or wall) that may close within one
         step (default 0.5; 0 switches the limiter off). See
         :mod:`lubdyn.integrators.pair_algebra`.
@@ -78,7 +83,8 @@ class SemiImplicit(Integrator):
                  n_sweep: int = 1, picard_tolerance: float = 1e-6, max_picard: int = 50,
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int = 1,
-                 iteration_tolerance: float | None = None, relaxation: float = 1.4):
+                 iteration_tolerance: float | None = None, relaxation: float = 1.4,
+                 gap_aware: bool = True):
         super().__init__(dt)
         if not (np.isfinite(relaxation) and 0.0 < relaxation < 2.0):
             raise ValueError(f"relaxation must be in (0, 2), got {relaxation!r}")
@@ -86,6 +92,10 @@ class SemiImplicit(Integrator):
         if int(iterations) < 1:
             raise ValueError(f"iterations must be >= 1, got {iterations!r}")
         self.iterations = int(iterations)
+        self.gap_aware = bool(gap_aware)
+        self.gap_extensions = 0  # iterated sub-steps extended because the limiter would act
+        self._dummy_imp = np.zeros((1, 3))
+        self._dummy_wimp = np.zeros((2, 3))
         self.iteration_tolerance = (float(iteration_tolerance) if iteration_tolerance
                                     is not None else float(tolerance))
         self.iterations_done = 0  # cumulative Gauss-Seidel iterations
@@ -145,7 +155,7 @@ class SemiImplicit(Integrator):
         return {**super().describe(), "control": self.control.describe(),
                 "implicit_repulsion": self.implicit_repulsion, "gap_limit": self.gap_limit,
                 "iterations": self.iterations, "iteration_tolerance": self.iteration_tolerance,
-                "relaxation": self.relaxation}
+                "relaxation": self.relaxation, "gap_aware": self.gap_aware}
 
     def state_dict(self) -> dict:
         return {"control": self.control.state_dict()}
@@ -206,7 +216,10 @@ class SemiImplicit(Integrator):
             if iterate:
                 store[:] = 0.0
                 wstore[:] = 0.0
-            for it in range(self.iterations):
+            cap = self.iterations
+            it = -1
+            while it + 1 < cap:
+                it += 1
                 if iterate and it > 0:
                     v_prev = v.copy()
                     w_prev = None if w is None else w.copy()
@@ -242,7 +255,23 @@ class SemiImplicit(Integrator):
                                 model.wforces.stiffness, lookahead, h, v, inv_m, model.vwall,
                                 accumulate, wimp, wl.h, lim, relax, wstore)
                 self.iterations_done += 1
-                if iterate and it > 0 and self._converged(v, v_prev, w, w_prev):
+                if not iterate:
+                    continue
+                done = it > 0 and self._converged(v, v_prev, w, w_prev)
+                dry_bound = None
+                if (done or it + 1 == cap) and self.gap_aware and lim > 0.0 and (gn or wn):
+                    acts, b = self._limiter_would_act(model, g, gn, wl, wn, v, inv_m, lim,
+                                                      coff)
+                    if acts:
+                        # not resolved at the scale of the gaps: go on (up to twice the
+                        # iterations) rather than let the limiter clamp
+                        done = False
+                        if cap == self.iterations:
+                            cap = 2 * self.iterations
+                            self.gap_extensions += 1
+                    else:
+                        dry_bound = b  # these velocities need no projection
+                if done:
                     break
             if iterate and accumulate:
                 if gn:
@@ -252,7 +281,12 @@ class SemiImplicit(Integrator):
         # a projection pass that corrects nothing certifies a lower bound on every
         # post-step gap (pairs and walls; -inf: no certificate)
         certified = -np.inf
-        if lim > 0.0 and (gn or wn):
+        if iterate and dry_bound is not None:
+            # the last iteration's dry pass corrected nothing: it is the projection
+            if model.has_walls and not wn:
+                dry_bound = -np.inf
+            certified = float(dry_bound)
+        elif lim > 0.0 and (gn or wn):
             bound = np.full(1, np.inf)
             for _ in range(self.max_projections):
                 c = 0
@@ -275,6 +309,26 @@ class SemiImplicit(Integrator):
                     certified = float(bound[0])
                     break
         return v, w, (imp, wimp, certified)
+
+    def _limiter_would_act(self, model, g, gn, wl, wn, v, inv_m, lim, coff) -> bool:
+        """Whether the gap limiter would correct the current velocities (a dry pass
+        of the projection on a copy), and the certified gap bound of that pass."""
+        vc = v.copy()
+        bound = np.full(1, np.inf)
+        c = 0
+        if gn and coff is not None:
+            from .parallel_kernels import project_gap_limits_parallel
+
+            c += project_gap_limits_parallel(model.threads, coff, model.parallel_min_block,
+                                             g.i, g.j, g.e, g.shift, g.s, vc, inv_m, lim,
+                                             False, self._dummy_imp, self.dt, bound)
+        elif gn:
+            c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, vc, inv_m, lim, False,
+                                    self._dummy_imp, self.dt, bound)
+        if c == 0 and wn:
+            c += project_wall_limits(wn, wl.p, wl.wall, wl.nz, wl.h, vc, model.vwall, lim,
+                                     False, self._dummy_wimp, inv_m, self.dt, bound)
+        return c > 0, float(bound[0])
 
     def _converged(self, v, v_prev, w, w_prev) -> bool:
         """Gauss-Seidel convergence, particle by particle: the largest change of any
