@@ -85,6 +85,11 @@ def main(argv):
                                        "tolerance": 1e-4})
         return
     out = root / f"phi{round(phi * 100):03d}"
+    if "--paper-dt" in argv:
+        # only the published scheme at the paper's dt (CPU budget at phi = 0.45)
+        accuracy_cost_study(resolved, out, workers=1, windows=2, window_strain=0.1,
+                            ladder=PUBLISHED[5:], reference=REFERENCE)
+        return
     ladder = LADDER + (EULER_SLOW if round(phi, 2) == 0.30 else [])
     accuracy_cost_study(resolved, out, workers=1, windows=2, window_strain=0.1,
                         ladder=ladder, reference=REFERENCE)
