@@ -67,12 +67,16 @@ def headline(tables: dict) -> list[str]:
     lines = ["## Headline", "",
              "Cost is CPU seconds of one core per unit strain (each rung's median over its "
              "windows), error the mean relative difference of eta_r from the reference "
-             "over the windows. *Cheapest* is the cheapest semi-implicit rung stable in "
-             "both windows and within 1 % (so also 5 %); *validated* is the setting the "
-             "validation runs use to strain 10 (dt 5e-3, iteration tolerance 1e-3, "
-             "omega 1.4). Velocity-Verlet: its cheapest stable rung within 1 %.", "",
-             "| phi | N | Velocity-Verlet: dt, error, CPU s/strain | semi-implicit cheapest: "
-             "dt, tol, omega, error, CPU s/strain | speed-up | validated: error, "
+             "over the windows. *Validated* is the setting the validation runs use to "
+             "strain 10 in box 32 (dt 5e-3, iteration tolerance 1e-3, omega 1.4): its "
+             "long-run stability is shown there. *Cheapest in the windows* is the "
+             "cheapest semi-implicit rung stable in both short windows and within 1 % "
+             "(so also 5 %); it is not a recommendation (tolerance 1e-2 crossed a wall "
+             "at strain 1.7 of a full run, see below). Velocity-Verlet: its cheapest "
+             "stable rung within 1 %; speed-ups are its cost over the semi-implicit "
+             "rung's.", "",
+             "| phi | N | Velocity-Verlet: dt, error, CPU s/strain | cheapest in the "
+             "windows: dt, tol, omega, error, CPU s/strain | speed-up | validated: error, "
              "CPU s/strain | speed-up | Table 3 run (strain 10.56), validated [min] | "
              "paper [h] |",
              "|---|---|---|---|---|---|---|---|---|"]
