@@ -77,7 +77,7 @@ def headline(tables: dict) -> list[str]:
              "rung's.", "",
              "| phi | N | Velocity-Verlet: dt, error, CPU s/strain | cheapest in the "
              "windows: dt, tol, omega, error, CPU s/strain | speed-up | validated: error, "
-             "CPU s/strain | speed-up | Table 3 run (strain 10.56), validated [min] | "
+             "CPU s/strain | speed-up | Table 3 run (strain 10.56), validated, projected [min] | "
              "paper [h] |",
              "|---|---|---|---|---|---|---|---|---|"]
     paper = {0.30: 7.22, 0.40: 11.90, 0.45: 14.32}
