@@ -217,14 +217,17 @@ class ForceModel:
                                      state.box.periodic_z, state.le_offset)
             if k >= 0:
                 out_pair = (float(gap), (int(g.i[k]), int(g.j[k])))
-        out_wall = (np.inf, -1)
-        if self.has_walls:
-            z = state.positions[:, 2]
-            h = np.minimum(z - state.radii, state.box.lengths[2] - z - state.radii)
-            p = int(np.argmin(h))
-            out_wall = (float(h[p]), p)
+        out_wall = self._min_wall_gap_all(state) if self.has_walls else (np.inf, -1)
         self.last_gaps = (out_pair, out_wall)
         return out_pair, out_wall
+
+    @staticmethod
+    def _min_wall_gap_all(state):
+        """(smallest sphere-wall gap over all particles, its particle)."""
+        z = state.positions[:, 2]
+        h = np.minimum(z - state.radii, state.box.lengths[2] - z - state.radii)
+        p = int(np.argmin(h))
+        return float(h[p]), p
 
     def prepared_min_gaps(self, state):
         """As :meth:`gaps_now`, from the geometry of the last :meth:`prepare`: valid
@@ -242,10 +245,7 @@ class ForceModel:
                     k = int(np.argmin(self.walls.h))
                     out_wall = (float(self.walls.h[k]), int(self.walls.p[k]))
             else:
-                z = state.positions[:, 2]
-                h = np.minimum(z - state.radii, state.box.lengths[2] - z - state.radii)
-                p = int(np.argmin(h))
-                out_wall = (float(h[p]), p)
+                out_wall = self._min_wall_gap_all(state)
         self.last_gaps = (out_pair, out_wall)
         return out_pair, out_wall
 

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from lubdyn.scene import load_scene
-from lubdyn.studies.accuracy_cost import accuracy_cost_study
+from lubdyn.studies.accuracy_cost import FULL_LADDER, accuracy_cost_study
 
 # plain Gauss-Seidel (omega = 1, as these rungs first ran; the default is now 1.4)
 IT = {"type": "semi_implicit", "control": "fixed", "iterations": 30, "relaxation": 1.0}
@@ -44,15 +44,9 @@ RELAXED = [
     {**RX, "dt": 2e-3, "tolerance": 1e-2},
     {**RX, "dt": 2e-3, "tolerance": 1e-3},
 ]
-PUBLISHED = [
-    {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-2},
-    {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-3},
-    {"type": "semi_implicit", "dt": 5e-4, "tolerance": 1e-3},
-    {"type": "semi_implicit", "dt": 2.5e-4, "tolerance": 1e-3},
-    {"type": "semi_implicit", "dt": 1e-4, "tolerance": 1e-2},
-    {"type": "semi_implicit", "dt": 1e-4, "tolerance": 1e-3},
-    {"type": "semi_implicit", "dt": 1e-4, "tolerance": 1e-3, "control": "published"},
-]
+# the published (sub-stepped) rungs of the library's full ladder
+PUBLISHED = [r for r in FULL_LADDER if r["type"] == "semi_implicit"
+             and r.get("iterations", 1) == 1 and r["dt"] >= 1e-4]
 EXPLICIT_FAST_FAIL = [
     {"type": "velocity_verlet", "dt": 1e-3},
     {"type": "velocity_verlet", "dt": 1e-4},

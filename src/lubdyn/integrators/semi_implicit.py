@@ -204,7 +204,6 @@ class SemiImplicit(Integrator):
         coff = g.colour_offsets if (gn and getattr(model, "threads", 1) > 1) else None
         if coff is not None:
             from .parallel_kernels import (
-                project_gap_limits_parallel,
                 sweep_pairs_rot_parallel,
                 sweep_pairs_trans_parallel,
             )
@@ -289,18 +288,8 @@ class SemiImplicit(Integrator):
         elif lim > 0.0 and (gn or wn):
             bound = np.full(1, np.inf)
             for _ in range(self.max_projections):
-                c = 0
-                bound[0] = np.inf
-                if gn and coff is not None:
-                    c += project_gap_limits_parallel(nt, coff, mb, g.i, g.j, g.e, g.shift, g.s,
-                                                     v, inv_m, lim, accumulate, imp, self.dt,
-                                                     bound)
-                elif gn:
-                    c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
-                                            accumulate, imp, self.dt, bound)
-                if wn:
-                    c += project_wall_limits(wn, wl.p, wl.wall, wl.nz, wl.h, v, model.vwall,
-                                             lim, accumulate, wimp, inv_m, self.dt, bound)
+                c = self._projection_pass(model, g, gn, wl, wn, v, inv_m, lim, coff,
+                                          accumulate, imp, wimp, bound)
                 self.limited += c
                 if c == 0:
                     # walls without wall pairs are not covered by the pass
@@ -310,24 +299,32 @@ class SemiImplicit(Integrator):
                     break
         return v, w, (imp, wimp, certified)
 
-    def _limiter_would_act(self, model, g, gn, wl, wn, v, inv_m, lim, coff) -> bool:
-        """Whether the gap limiter would correct the current velocities (a dry pass
-        of the projection on a copy), and the certified gap bound of that pass."""
-        vc = v.copy()
-        bound = np.full(1, np.inf)
+    def _projection_pass(self, model, g, gn, wl, wn, v, inv_m, lim, coff, accumulate,
+                         imp, wimp, bound) -> int:
+        """One gap-limiter pass over the pairs, then the wall pairs; returns the
+        corrections made and lowers ``bound[0]`` to the certified post-step gap."""
+        bound[0] = np.inf
         c = 0
         if gn and coff is not None:
             from .parallel_kernels import project_gap_limits_parallel
 
             c += project_gap_limits_parallel(model.threads, coff, model.parallel_min_block,
-                                             g.i, g.j, g.e, g.shift, g.s, vc, inv_m, lim,
-                                             False, self._dummy_imp, self.dt, bound)
+                                             g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
+                                             accumulate, imp, self.dt, bound)
         elif gn:
-            c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, vc, inv_m, lim, False,
-                                    self._dummy_imp, self.dt, bound)
-        if c == 0 and wn:
-            c += project_wall_limits(wn, wl.p, wl.wall, wl.nz, wl.h, vc, model.vwall, lim,
-                                     False, self._dummy_wimp, inv_m, self.dt, bound)
+            c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
+                                    accumulate, imp, self.dt, bound)
+        if wn:
+            c += project_wall_limits(wn, wl.p, wl.wall, wl.nz, wl.h, v, model.vwall, lim,
+                                     accumulate, wimp, inv_m, self.dt, bound)
+        return c
+
+    def _limiter_would_act(self, model, g, gn, wl, wn, v, inv_m, lim, coff) -> bool:
+        """Whether the gap limiter would correct the current velocities (a dry pass
+        of the projection on a copy), and the certified gap bound of that pass."""
+        bound = np.full(1, np.inf)
+        c = self._projection_pass(model, g, gn, wl, wn, v.copy(), inv_m, lim, coff, False,
+                                  self._dummy_imp, self._dummy_wimp, bound)
         return c > 0, float(bound[0])
 
     def _converged(self, v, v_prev, w, w_prev) -> bool:
