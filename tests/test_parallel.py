@@ -1,4 +1,4 @@
-"""Colour-parallel kernels (threads > 1): bit-for-bit the single-thread trajectory."""
+"""Block-parallel kernels (threads > 1): bit-for-bit the single-thread trajectory."""
 
 import numpy as np
 import pytest
@@ -30,9 +30,11 @@ def _scene(integrator: dict, rotation=True, walls=True, observables=None, steps=
     }
 
 
-def _run(d, threads, steps, pieces=None):
+def _run(d, threads, steps, pieces=None, domain_width=None):
     sim = build_simulation(load_scene(d), threads=threads)
     sim.model.parallel_min_block = MIN_BLOCK
+    if domain_width is not None:
+        sim.model.neighbours.domain_width = domain_width  # slabs in this small box
     if pieces is not None:
         sim.model.threads = pieces  # split into this many pieces (any count is exact)
     df = sim.run(steps=steps)
@@ -53,12 +55,15 @@ def _assert_identical(a, b):
     {"type": "semi_implicit", "dt": 3e-4},
     {"type": "velocity_verlet", "dt": 2e-5},
 ], ids=["semi_implicit", "velocity_verlet"])
-def test_two_threads_bitwise_identical(integrator):
+@pytest.mark.parametrize("domain_width", [None, 1.4, 0.9], ids=["1slab", "2slabs", "4slabs"])
+def test_two_threads_bitwise_identical(integrator, domain_width):
     d = _scene(integrator)
-    sim1, ref = _run(d, 1, 50)
-    sim2, par = _run(d, 2, 50)
-    assert sim2.model.geometry.colour_offsets is not None  # the parallel path ran
-    assert sim1.model.geometry.colour_offsets is None
+    sim1, ref = _run(d, 1, 50, domain_width=domain_width)
+    sim2, par = _run(d, 2, 50, domain_width=domain_width)
+    assert sim2.model.geometry.block_offsets is not None  # the parallel path ran
+    assert sim1.model.geometry.block_offsets is None
+    slabs = {None: 1, 1.4: 2, 0.9: 4}[domain_width]
+    assert sim1.model.neighbours.n_domains == sim2.model.geometry.n_domains == slabs
     assert sim2.model.geometry.n > 0 and sim2.model.walls.n > 0
     _assert_identical(ref, par)
     if integrator["type"] == "semi_implicit":
@@ -70,6 +75,10 @@ def test_any_piece_count_and_other_paths_identical():
     with Lees-Edwards, and the published control."""
     d = _scene({"type": "semi_implicit", "dt": 1e-3, "iterations": 3}, steps=20)
     _assert_identical(_run(d, 1, 20)[1], _run(d, 2, 20, pieces=3)[1])
+    # three pieces over four slabs, one piece per slab, more pieces than slabs
+    ref = _run(d, 1, 20, domain_width=0.9)[1]
+    for pieces in (3, 4, 7):
+        _assert_identical(ref, _run(d, 2, 20, pieces=pieces, domain_width=0.9)[1])
     d = _scene({"type": "semi_implicit", "dt": 1e-3, "control": "published"},
                rotation=False, walls=False, observables=[{"type": "stress"}], steps=20)
     _assert_identical(_run(d, 1, 20)[1], _run(d, 2, 20)[1])
@@ -101,11 +110,14 @@ def test_momentum_conserved_with_threads():
     _assert_identical(out[0], out[1])
 
 
-def test_active_colour_offsets_match_filtered_candidates():
+@pytest.mark.parametrize("domain_width", [None, 0.9])
+def test_active_block_offsets_match_filtered_candidates(domain_width):
     from lubdyn.integrators.parallel_kernels import active_pairs_parallel
 
     d = _scene({"type": "semi_implicit", "dt": 1e-3})
     sim = build_simulation(load_scene(d), threads=2)
+    if domain_width is not None:
+        sim.model.neighbours.domain_width = domain_width
     sim.setup()
     st, nb_ = sim.state, sim.model.neighbours
     nb_.update(st)
@@ -113,7 +125,9 @@ def test_active_colour_offsets_match_filtered_candidates():
     g.threads = 1
     g.update(st, nb_.pairs_i, nb_.pairs_j, nb_.n_pairs, 3.0, 1.0, 0.0)
     ref = [a.copy() for a in (g.i, g.j, g.r, g.e, g.s, g.ai, g.aj, g.shift)]
-    cand_off = nb_.colour_offsets
+    cand_off = nb_.block_offsets
+    ndom = nb_.n_domains
+    assert ndom == (1 if domain_width is None else 4)
     for pieces in (2, 3, 7):
         cap = nb_.n_pairs + 1
         out = [np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap),
@@ -127,15 +141,22 @@ def test_active_colour_offsets_match_filtered_candidates():
         assert n == len(ref[0])
         for x, y in zip(ref, out, strict=True):
             assert np.array_equal(x, y[:n])
-        # active colour offsets: candidates kept before each candidate colour offset
+        # active block offsets: candidates kept before each candidate block offset
         ci, cj = nb_.pairs
         kept = np.isin(ci * st.n + cj, ref[0] * st.n + ref[1])
         expect = np.concatenate([[0], np.cumsum(kept)])[cand_off]
         assert np.array_equal(off, expect)
-        for c in range(len(off) - 1):  # pairs of one colour share no particle
+        slab_parts = []
+        for c in range(len(off) - 1):
             a, b = off[c], off[c + 1]
             parts = np.concatenate([out[0][a:b], out[1][a:b]])
-            assert len(np.unique(parts)) == len(parts)
+            if c < ndom:
+                slab_parts.append(set(parts.tolist()))
+            else:  # pairs of one colour share no particle
+                assert len(np.unique(parts)) == len(parts)
+        for a in range(len(slab_parts)):  # two slabs share no particle
+            for b in range(a):
+                assert not slab_parts[a] & slab_parts[b]
 
 
 def test_threads_from_scene_and_validation():
@@ -196,20 +217,20 @@ def test_sweep_kernels_with_overflow_block_identical():
                 trans = (pi, pj, e, shift, sq, sh, f, kst, 1e-3, 1e-3, vt, inv_m, accumulate,
                          imp_t, gap, 0.5e3, iterate, store_t)
                 if par:
-                    pk.sweep_pairs_rot_parallel(3, offsets, 1, *rot[1:], *tail)
-                    pk.sweep_pairs_trans_parallel(3, offsets, 1, *trans)
+                    pk.sweep_pairs_rot_parallel(3, offsets, 0, 1, *rot[1:], *tail)
+                    pk.sweep_pairs_trans_parallel(3, offsets, 0, 1, *trans)
                 else:
                     pa.sweep_pairs_rot(*rot, *tail)
                     pa.sweep_pairs_trans(n, *trans)
             bound = np.full(1, np.inf)
-            c = (pk.project_gap_limits_parallel(3, offsets, 1, pi, pj, e, shift, gap, v, inv_m,
+            c = (pk.project_gap_limits_parallel(3, offsets, 0, 1, pi, pj, e, shift, gap, v, inv_m,
                                                  10.0, accumulate, imp, 1e-3, bound) if par else
                  pa.project_gap_limits(n, pi, pj, e, shift, gap, v, inv_m, 10.0, accumulate,
                                        imp, 1e-3, bound))
             force, torque = np.zeros((npart, 3)), np.zeros((npart, 3))
             pf = np.zeros((n, 3))
             if par:
-                pk.explicit_pair_forces_parallel(3, offsets, 1, pi, pj, e, r, ai, aj, shift, sq,
+                pk.explicit_pair_forces_parallel(3, offsets, 0, 1, pi, pj, e, r, ai, aj, shift, sq,
                                                  sh, pu, tw, f, v, w, True, force, torque,
                                                  True, pf)
             else:

@@ -132,8 +132,11 @@ class PairGeometry:
     _shift: np.ndarray = attrs.field(factory=lambda: np.zeros(0))
     #: threads for the geometry pass and the law kernels (> 1: parallel kernels)
     threads: int = 1
-    #: colour offsets of the active list (parallel pass only, else None)
-    colour_offsets: np.ndarray | None = None
+    #: block offsets of the active list (parallel pass only, else None; see
+    #: :mod:`lubdyn.neighbours.base`)
+    block_offsets: np.ndarray | None = None
+    #: slab blocks at the head of the list (as the candidate list's ``n_domains``)
+    n_domains: int = 1
     _tmp: tuple | None = attrs.field(default=None, repr=False)
 
     def ensure(self, cap: int) -> None:
@@ -150,16 +153,18 @@ class PairGeometry:
             self.capacity = cap
 
     def update(self, state, cand_i, cand_j, n_cand, reach_factor, max_gap_factor,
-               le_dv: float = 0.0, cand_offsets: np.ndarray | None = None) -> None:
-        """Filter the candidates. With ``threads > 1`` and the candidate colour
-        offsets given, the parallel pass runs and also fills ``colour_offsets``."""
+               le_dv: float = 0.0, cand_offsets: np.ndarray | None = None,
+               n_domains: int = 1) -> None:
+        """Filter the candidates. With ``threads > 1`` and the candidate block
+        offsets given, the parallel pass runs and also fills ``block_offsets``."""
+        self.n_domains = int(n_domains)
         self.ensure(n_cand)
         lx, ly, lz = state.box.lengths
         if self.threads > 1 and cand_offsets is not None:
             self._update_parallel(state, cand_i, cand_j, n_cand, reach_factor,
                                   max_gap_factor, le_dv, cand_offsets)
             return
-        self.colour_offsets = None
+        self.block_offsets = None
         self.n = active_pairs_kernel(state.positions, state.radii, cand_i, cand_j, n_cand,
                                      lx, ly, lz, state.box.periodic_z, state.le_offset, le_dv,
                                      reach_factor, max_gap_factor,
@@ -181,7 +186,7 @@ class PairGeometry:
                                        reach_factor, max_gap_factor, self._i, self._j,
                                        self._r, self._e, self._s, self._ai, self._aj,
                                        self._shift, *self._tmp, offsets)
-        self.colour_offsets = offsets
+        self.block_offsets = offsets
 
     i = property(lambda self: self._i[: self.n])
     j = property(lambda self: self._j[: self.n])

@@ -40,10 +40,10 @@ class ForceModel:
         interaction is present)
     threads : threads for the per-step kernels (default 1). With more than one, the
         geometry pass, the Ball-Melrose and DLVO kernels, the explicit pair forces
-        and the semi-implicit sweeps use the colour-parallel kernels of
+        and the semi-implicit sweeps use the block-parallel kernels of
         :mod:`lubdyn.integrators.parallel_kernels`, whose results are bit for bit
-        those of the serial ones. ``parallel_min_block`` is the shortest colour
-        block split among the threads.
+        those of the serial ones. ``parallel_min_block`` is the shortest block
+        split among the threads.
     """
 
     def __init__(self, interactions: list[Interaction], neighbours: NeighbourFinder,
@@ -107,28 +107,37 @@ class ForceModel:
     def prepare(self, state) -> None:
         """Neighbours, pair geometry, wall pairs, resistances and central forces."""
         if self.has_pairs:
+            if hasattr(self.neighbours, "threads"):
+                self.neighbours.threads = self.threads
             self.neighbours.update(state)
             ci, cj = self.neighbours.pairs_i, self.neighbours.pairs_j
             coff = None
             if self.threads > 1:
-                # the parallel kernels need the colour blocks of the candidate list (a
-                # finder that does not colour its list runs the serial kernels)
-                coff = getattr(self.neighbours, "colour_offsets", None)
+                # the parallel kernels need the blocks of the candidate list (a finder
+                # that does not order its list in blocks runs the serial kernels)
+                coff = getattr(self.neighbours, "block_offsets", None)
                 if coff is None or len(coff) < 1 or coff[-1] != self.neighbours.n_pairs:
                     coff = None
             self.geometry.threads = self.threads
             self.geometry.update(state, ci, cj, self.neighbours.n_pairs, self.reach_factor,
-                                 self.max_gap_factor, self.le_dv, coff)
+                                 self.max_gap_factor, self.le_dv, coff,
+                                 getattr(self.neighbours, "n_domains", 1))
             n = self.geometry.n
             if self._res_buf.shape[1] < n:
                 cap = int(n * 1.25) + 16
                 self._res_buf = np.zeros((4, cap))
                 self._f_buf = np.zeros((2, cap))
             rb = self._res_buf[:, :n]
-            rb[:] = 0.0
-            self.res = PairResistances(rb[0], rb[1], rb[2], rb[3])
             fb = self._f_buf[:, :n]
-            fb[:] = 0.0
+            if self.threads > 1:
+                from .integrators.parallel_kernels import zero_rows_parallel
+
+                zero_rows_parallel(self.threads, self._res_buf, n)
+                zero_rows_parallel(self.threads, self._f_buf, n)
+            else:
+                rb[:] = 0.0
+                fb[:] = 0.0
+            self.res = PairResistances(rb[0], rb[1], rb[2], rb[3])
             self.forces = PairForces(fb[0], fb[1])
             for it in self.pair_resistances:
                 it.add_pair_resistance(self.geometry, state, self.res)
@@ -178,12 +187,12 @@ class ForceModel:
         g = self.geometry
         if self.has_pairs and g.n:
             pair_force = np.zeros((g.n, 3)) if store else np.zeros((1, 3))
-            if self.threads > 1 and g.colour_offsets is not None:
+            if self.threads > 1 and g.block_offsets is not None:
                 from .integrators.parallel_kernels import explicit_pair_forces_parallel
 
                 explicit_pair_forces_parallel(
-                    self.threads, g.colour_offsets, self.parallel_min_block, g.i, g.j, g.e,
-                    g.r, g.ai, g.aj, g.shift, self.res.squeeze, self.res.shear,
+                    self.threads, g.block_offsets, g.n_domains, self.parallel_min_block,
+                    g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, self.res.squeeze, self.res.shear,
                     self.res.pump, self.res.twist, self.forces.force, vel,
                     omg if rot else vel, rot, force, torque, store, pair_force)
             else:

@@ -6,28 +6,35 @@ range into contiguous pieces and hands each piece to the *serial* kernel of
 working on views of the arrays. The results are therefore bit-for-bit those of the
 serial kernels, for any number of threads, for these reasons:
 
-* The candidate list is edge-coloured (:mod:`lubdyn.neighbours.base`): the pairs of
-  one colour share no particle, and colours are contiguous blocks in list order.
-  The Gauss-Seidel sweeps, the explicit pair-force accumulation and the gap-limiter
-  projection visit the colours in order and split only the pairs *within* a
-  colour among the threads. Every particle then still receives its pair updates
-  (and force contributions) in increasing list order, exactly as in the serial
-  loop, so every floating-point operation happens on the same operands in the same
-  order. The overflow block (colour 256, whose pairs may share particles) is swept
-  sequentially.
+* The list order of :mod:`lubdyn.neighbours.base` is made of blocks: first the
+  ``n_domains`` slab blocks (pairs inside one y slab of the box; two slabs share no
+  particle), then the colour blocks of the pairs that join two slabs (pairs of one
+  colour share no particle). The Gauss-Seidel sweeps, the explicit pair-force
+  accumulation and the gap-limiter projection give each thread a contiguous run
+  of slabs, swept in list order, all threads at once; then they visit the colours
+  in order and split only the pairs *within* a colour among the threads. Every
+  particle then still receives its pair updates (and force contributions) in list
+  order, exactly as in the serial loop, so every floating-point operation happens
+  on the same operands in the same order. The overflow block (cross colour 256,
+  whose pairs may share particles) is swept sequentially.
 * The law kernels (Ball-Melrose, DLVO) and the geometry pass are independent per
   pair and are split into equal pieces. The geometry pass compacts the active
   pairs in two passes: the ranges are filtered concurrently (the first range in
   place, the others into a scratch copy), then moved behind one another. It also
-  returns the colour offsets of the *active* list, which the colour-parallel
-  sweeps need (filtering keeps the order, so active pairs of one colour stay
-  contiguous).
-* Reductions (largest stiffness, number of limited pairs) are exact: a maximum and
-  an integer count do not depend on the order of evaluation.
+  returns the block offsets of the *active* list, which the block-parallel sweeps
+  need (filtering keeps the order, so active pairs of one block stay contiguous).
+* Reductions (largest stiffness, number of limited pairs, smallest certified gap)
+  are exact: a maximum, a minimum and an integer count do not depend on the order
+  of evaluation.
+
+One parallel region sweeps all slabs, so a sweep of a large box costs a handful of
+region starts, not one per colour. A box with a single slab (narrower than twice
+the neighbour finder's ``domain_width`` reaches) has no cross pairs and is swept
+by one thread; the law kernels and the geometry pass still run in parallel.
 
 Every kernel takes the number of pieces ``nt`` as its first argument (the
 model's ``threads``; passing it in rather than asking numba inside keeps the
-kernels cacheable, and any other value gives the same result). Colour blocks shorter
+kernels cacheable, and any other value gives the same result). Blocks shorter
 than ``min_block`` pairs are swept by one thread (starting a parallel region costs
 a few microseconds, more than sweeping a few hundred pairs); this changes the
 speed only, never the result.
@@ -48,6 +55,7 @@ import numpy as np
 from ..geometry import active_pairs_kernel
 from ..interactions.lubrication import ball_melrose_kernel
 from ..interactions.repulsion import dlvo_kernel
+from ..neighbours.base import max_displacement_sq
 from .pair_algebra import (
     explicit_pair_forces,
     max_stiffness,
@@ -56,7 +64,7 @@ from .pair_algebra import (
     sweep_pairs_trans,
 )
 
-#: colour index of the overflow block (pairs may share particles; sequential)
+#: cross colour of the overflow block (pairs may share particles; sequential)
 OVERFLOW_COLOUR = 256
 
 #: default shortest colour block split among threads [pairs]
@@ -112,22 +120,44 @@ def _piece(a, m, t, nt):
     return a + (m * t) // nt, a + (m * (t + 1)) // nt
 
 
+@nb.njit(cache=True, inline="always")
+def _slabs(offsets, ndom, t, nt):
+    """Start and end of the pairs of the slabs of thread ``t`` of ``nt``."""
+    return offsets[(ndom * t) // nt], offsets[(ndom * (t + 1)) // nt]
+
+
+@nb.njit(cache=True, inline="always")
+def _slabs_parallel(offsets, ndom, min_block, nt):
+    """Whether the slab blocks are swept by several threads at once."""
+    return nt >= 2 and ndom >= 2 and offsets[ndom] >= min_block
+
+
 # ---------------------------------------------------------------------------- sweeps
 
 
 @nb.njit(parallel=True, cache=True)
-def sweep_pairs_rot_parallel(nt, offsets, min_block, pi, pj, e, r, ai, aj, shift, sq, sh,
-                             pu, tw, f, kst, lookahead, h, vel, omg, inv_m, inv_i, accumulate,
-                             imp, gap, limit, relax, store):
+def sweep_pairs_rot_parallel(nt, offsets, ndom, min_block, pi, pj, e, r, ai, aj, shift, sq,
+                             sh, pu, tw, f, kst, lookahead, h, vel, omg, inv_m, inv_i,
+                             accumulate, imp, gap, limit, relax, store):
     """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_rot` over the active
-    pairs, colour by colour (``offsets``: active colour offsets), parallel within
-    each colour."""
-    for c in range(offsets.shape[0] - 1):
+    pairs (``offsets``: active block offsets, the first ``ndom`` blocks slabs):
+    the slabs concurrently, then colour by colour, parallel within each colour."""
+    if _slabs_parallel(offsets, ndom, min_block, nt):
+        for t in nb.prange(nt):
+            a, b = _slabs(offsets, ndom, t, nt)
+            sweep_pairs_rot(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
+                            shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
+                            kst[a:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
+                            imp[a:b], gap[a:b], limit, relax, store[a:b])
+        first = ndom
+    else:
+        first = 0
+    for c in range(first, offsets.shape[0] - 1):
         a = offsets[c]
         m = offsets[c + 1] - a
         if m <= 0:
             continue
-        if c >= OVERFLOW_COLOUR or m < min_block or nt < 2:
+        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
             b = a + m
             sweep_pairs_rot(m, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
                             shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
@@ -143,17 +173,26 @@ def sweep_pairs_rot_parallel(nt, offsets, min_block, pi, pj, e, r, ai, aj, shift
 
 
 @nb.njit(parallel=True, cache=True)
-def sweep_pairs_trans_parallel(nt, offsets, min_block, pi, pj, e, shift, sq, sh, f, kst,
-                               lookahead, h, vel, inv_m, accumulate, imp, gap, limit,
+def sweep_pairs_trans_parallel(nt, offsets, ndom, min_block, pi, pj, e, shift, sq, sh, f,
+                               kst, lookahead, h, vel, inv_m, accumulate, imp, gap, limit,
                                relax, store):
-    """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_trans`, parallel within
-    each colour."""
-    for c in range(offsets.shape[0] - 1):
+    """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_trans`: the slabs
+    concurrently, then parallel within each colour."""
+    if _slabs_parallel(offsets, ndom, min_block, nt):
+        for t in nb.prange(nt):
+            a, b = _slabs(offsets, ndom, t, nt)
+            sweep_pairs_trans(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b],
+                              sh[a:b], f[a:b], kst[a:b], lookahead, h, vel, inv_m,
+                              accumulate, imp[a:b], gap[a:b], limit, relax, store[a:b])
+        first = ndom
+    else:
+        first = 0
+    for c in range(first, offsets.shape[0] - 1):
         a = offsets[c]
         m = offsets[c + 1] - a
         if m <= 0:
             continue
-        if c >= OVERFLOW_COLOUR or m < min_block or nt < 2:
+        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
             b = a + m
             sweep_pairs_trans(m, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b], sh[a:b],
                               f[a:b], kst[a:b], lookahead, h, vel, inv_m, accumulate,
@@ -167,20 +206,32 @@ def sweep_pairs_trans_parallel(nt, offsets, min_block, pi, pj, e, shift, sq, sh,
 
 
 @nb.njit(parallel=True, cache=True)
-def project_gap_limits_parallel(nt, offsets, min_block, pi, pj, e, shift, gap, vel, inv_m,
-                                limit, accumulate, imp, h_total, bound):
-    """:func:`~lubdyn.integrators.pair_algebra.project_gap_limits`, parallel within
-    each colour; returns the number of pairs corrected and lowers ``bound[0]`` to
-    the smallest certified post-step gap, as the serial pass does."""
+def project_gap_limits_parallel(nt, offsets, ndom, min_block, pi, pj, e, shift, gap, vel,
+                                inv_m, limit, accumulate, imp, h_total, bound):
+    """:func:`~lubdyn.integrators.pair_algebra.project_gap_limits`: the slabs
+    concurrently, then parallel within each colour; returns the number of pairs
+    corrected and lowers ``bound[0]`` to the smallest certified post-step gap, as
+    the serial pass does."""
     count = 0
     part = np.zeros(nt, np.int64)
     bounds = np.full((nt, 1), np.inf)
-    for c in range(offsets.shape[0] - 1):
+    if _slabs_parallel(offsets, ndom, min_block, nt):
+        for t in nb.prange(nt):
+            a, b = _slabs(offsets, ndom, t, nt)
+            part[t] = project_gap_limits(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b],
+                                         gap[a:b], vel, inv_m, limit, accumulate, imp[a:b],
+                                         h_total, bounds[t])
+        for t in range(nt):
+            count += part[t]
+        first = ndom
+    else:
+        first = 0
+    for c in range(first, offsets.shape[0] - 1):
         a = offsets[c]
         m = offsets[c + 1] - a
         if m <= 0:
             continue
-        if c >= OVERFLOW_COLOUR or m < min_block or nt < 2:
+        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
             b = a + m
             count += project_gap_limits(m, pi[a:b], pj[a:b], e[a:b], shift[a:b], gap[a:b],
                                         vel, inv_m, limit, accumulate, imp[a:b], h_total,
@@ -217,17 +268,27 @@ def max_stiffness_parallel(nt, n, pi, pj, sq, kst, lookahead, inv_m):
 
 
 @nb.njit(parallel=True, cache=True)
-def explicit_pair_forces_parallel(nt, offsets, min_block, pi, pj, e, r, ai, aj, shift, sq,
-                                  sh, pu, tw, f, vel, omg, rotation, force, torque, store,
+def explicit_pair_forces_parallel(nt, offsets, ndom, min_block, pi, pj, e, r, ai, aj, shift,
+                                  sq, sh, pu, tw, f, vel, omg, rotation, force, torque, store,
                                   pair_force):
-    """:func:`~lubdyn.integrators.pair_algebra.explicit_pair_forces`, parallel within
-    each colour (every particle receives its contributions in list order)."""
-    for c in range(offsets.shape[0] - 1):
+    """:func:`~lubdyn.integrators.pair_algebra.explicit_pair_forces`: the slabs
+    concurrently, then parallel within each colour (every particle receives its
+    contributions in list order)."""
+    if _slabs_parallel(offsets, ndom, min_block, nt):
+        for t in nb.prange(nt):
+            a, b = _slabs(offsets, ndom, t, nt)
+            explicit_pair_forces(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
+                                 shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
+                                 vel, omg, rotation, force, torque, store, pair_force[a:b])
+        first = ndom
+    else:
+        first = 0
+    for c in range(first, offsets.shape[0] - 1):
         a = offsets[c]
         m = offsets[c + 1] - a
         if m <= 0:
             continue
-        if c >= OVERFLOW_COLOUR or m < min_block or nt < 2:
+        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
             b = a + m
             explicit_pair_forces(m, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
                                  shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
@@ -261,12 +322,41 @@ def dlvo_parallel(nt, s, ai, aj, n, f0, tau, reach, force, stiffness):
                     stiffness[a:b])
 
 
+# ---------------------------------------------------------------------------- buffers
+
+
+@nb.njit(parallel=True, cache=True)
+def zero_rows_parallel(nt, buf, n):
+    """Set ``buf[:, :n]`` to zero, the columns in ``nt`` equal pieces."""
+    rows = buf.shape[0]
+    for t in nb.prange(nt):
+        a, b = _piece(0, n, t, nt)
+        for q in range(rows):
+            buf[q, a:b] = 0.0
+
+
+@nb.njit(parallel=True, cache=True)
+def max_displacement_sq_parallel(nt, pos, ref, lx, ly, lz, periodic_z):
+    """:func:`~lubdyn.neighbours.base.max_displacement_sq` in equal pieces (a
+    maximum: exact)."""
+    part = np.zeros(nt)
+    n = pos.shape[0]
+    for t in nb.prange(nt):
+        a, b = _piece(0, n, t, nt)
+        part[t] = max_displacement_sq(pos[a:b], ref[a:b], lx, ly, lz, periodic_z)
+    m = 0.0
+    for t in range(nt):
+        if part[t] > m:
+            m = part[t]
+    return m
+
+
 # ---------------------------------------------------------------------------- geometry
 
 
 @nb.njit(cache=True)
 def _geometry_pieces(cand_offsets, n_cand, nt):
-    """Cut ``[0, n_cand)`` at the colour offsets and at ``nt`` equal thread ranges.
+    """Cut ``[0, n_cand)`` at the block offsets and at ``nt`` equal thread ranges.
 
     Returns (starts, ends, colour start flags, first piece of each thread range).
     """
@@ -304,7 +394,7 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
     """:func:`~lubdyn.geometry.active_pairs_kernel` on ``nt`` equal candidate ranges
     at once, then compaction; returns the number of active pairs.
 
-    ``cand_offsets`` are the candidate colour offsets (ending at ``n_cand``);
+    ``cand_offsets`` are the candidate block offsets (ending at ``n_cand``);
     ``out_offsets`` (same length) receives those of the active list. ``tmp_*``
     (candidate capacity) hold the filtered ranges of all threads but the first.
     """
@@ -357,7 +447,7 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
                 out_ai[dst + k] = tmp_ai[src + k]
                 out_aj[dst + k] = tmp_aj[src + k]
                 out_shift[dst + k] = tmp_shift[src + k]
-    # colour offsets of the active list: every colour offset starts a piece
+    # block offsets of the active list: every block offset starts a piece
     # (or is n_cand)
     ic = 0
     for t in range(nt):

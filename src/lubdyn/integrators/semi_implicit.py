@@ -201,7 +201,7 @@ class SemiImplicit(Integrator):
         else:
             store = np.zeros((1, 9))
             wstore = np.zeros((1, 3))
-        coff = g.colour_offsets if (gn and getattr(model, "threads", 1) > 1) else None
+        coff = g.block_offsets if (gn and getattr(model, "threads", 1) > 1) else None
         if coff is not None:
             from .parallel_kernels import (
                 sweep_pairs_rot_parallel,
@@ -223,17 +223,17 @@ class SemiImplicit(Integrator):
                     v_prev = v.copy()
                     w_prev = None if w is None else w.copy()
                 if gn and coff is not None:
-                    # colour-parallel sweep: bit for bit the serial one
+                    # block-parallel sweep: bit for bit the serial one
                     if w is not None:
                         sweep_pairs_rot_parallel(
-                            nt, coff, mb, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
+                            nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
                             model.res.squeeze, model.res.shear, model.res.pump,
                             model.res.twist, model.forces.force, model.forces.stiffness,
                             lookahead, h, v, w, inv_m, state.inv_i, accumulate, imp, g.s, lim,
                             relax, store)
                     else:
                         sweep_pairs_trans_parallel(
-                            nt, coff, mb, g.i, g.j, g.e, g.shift, model.res.squeeze,
+                            nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.shift, model.res.squeeze,
                             model.res.shear, model.forces.force, model.forces.stiffness,
                             lookahead, h, v, inv_m, accumulate, imp, g.s, lim, relax, store)
                 elif gn:
@@ -308,9 +308,10 @@ class SemiImplicit(Integrator):
         if gn and coff is not None:
             from .parallel_kernels import project_gap_limits_parallel
 
-            c += project_gap_limits_parallel(model.threads, coff, model.parallel_min_block,
-                                             g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
-                                             accumulate, imp, self.dt, bound)
+            c += project_gap_limits_parallel(model.threads, coff, g.n_domains,
+                                             model.parallel_min_block, g.i, g.j, g.e,
+                                             g.shift, g.s, v, inv_m, lim, accumulate, imp,
+                                             self.dt, bound)
         elif gn:
             c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
                                     accumulate, imp, self.dt, bound)

@@ -2,12 +2,25 @@
 
 A finder keeps a candidate list of pairs ``(i, j)``, ``i < j``. The list order is the
 documented Gauss-Seidel order of the semi-implicit sweep and is the same for every
-finder: pairs are greedily *edge-coloured* in lexicographic order (each pair takes
-the smallest colour used by neither of its particles), then sorted by colour, and
-lexicographically within a colour. Pairs of one colour share no particle, so a
-sweep over a colour can run in any order or in parallel with identical results,
-and consecutive pair updates do not wait on each other in the CPU pipeline.
-``colour_offsets`` gives the start of each colour block.
+finder and every thread count:
+
+1. The box is cut into ``n_domains`` slabs across y (a power of two, as many as
+   keep every slab at least ``domain_width`` times the reach wide; 1 in small
+   boxes). The cuts are placed at positions of the particles at the build that
+   give every slab the same number of pair ends, and every particle belongs to
+   the slab it was in at the build.
+2. The pairs whose two particles lie in the same slab come first, slab by slab,
+   each slab's pairs in lexicographic order (neighbouring indices are
+   neighbouring particles in space, so a sweep streams through memory).
+3. The pairs that join two slabs follow, greedily *edge-coloured* in
+   lexicographic order (each pair takes the smallest colour used by neither of
+   its particles), sorted by colour and lexicographically within a colour.
+
+``block_offsets`` gives the start of each block: the ``n_domains`` slab blocks,
+then the colour blocks. Two slab blocks share no particle, and neither do two
+pairs of one colour, so the slab blocks can be swept concurrently and a colour
+block split among threads, with results that do not depend on the thread count
+(:mod:`lubdyn.integrators.parallel_kernels`).
 
 The finder rebuilds the list when some particle has moved by more than half the
 skin since the last build, or, with a Lees-Edwards offset, when twice the largest
@@ -96,6 +109,93 @@ def colour_pairs(pi, pj, n, npart):
     return order, offsets
 
 
+#: most slabs the pair list is cut into (see the module docstring)
+MAX_DOMAINS = 16
+
+#: default narrowest slab, in units of the reach
+DEFAULT_DOMAIN_WIDTH = 8.0
+
+
+def domain_count(ly: float, reach: float, width: float = DEFAULT_DOMAIN_WIDTH,
+                 max_domains: int = MAX_DOMAINS) -> int:
+    """Slabs across y: the largest power of two ``k <= max_domains`` with
+    ``ly / k >= width * reach`` (at least 1)."""
+    k = 1
+    while 2 * k <= max_domains and reach > 0 and ly / (2 * k) >= width * reach:
+        k *= 2
+    return k
+
+
+@nb.njit(cache=True)
+def order_pairs(pi, pj, n, npart, y, ly, ndom):
+    """The list order of the module docstring; returns (order, block_offsets).
+
+    ``y``: the particles' y coordinates, ``ly`` the box length in y, ``ndom`` the
+    number of slabs. ``block_offsets`` has ``ndom + 1 + n_colours`` entries; a
+    cross-slab colour 256, if present, is an overflow block whose pairs may share
+    particles.
+    """
+    if ndom <= 1:
+        order = np.arange(n)
+        offsets = np.empty(2, np.int64)
+        offsets[0] = 0
+        offsets[1] = n
+        return order, offsets
+    # slab of each particle: cuts at equal shares of the pair ends, in y order
+    ends = np.zeros(npart)
+    for k in range(n):
+        ends[pi[k]] += 1.0
+        ends[pj[k]] += 1.0
+    yy = np.empty(npart)
+    for p in range(npart):
+        yy[p] = y[p] - ly * np.floor(y[p] / ly)
+    by_y = np.argsort(yy, kind="mergesort")
+    total = 2.0 * n
+    dom = np.empty(npart, np.int64)
+    cum = 0.0
+    for q in range(npart):
+        p = by_y[q]
+        if total > 0:
+            d = int((cum + 0.5 * ends[p]) * ndom / total)
+        else:
+            d = (q * ndom) // npart
+        dom[p] = min(ndom - 1, d)
+        cum += ends[p]
+    # slab blocks in list order, then the cross pairs coloured
+    counts = np.zeros(ndom + 1, np.int64)
+    n_cross = 0
+    for k in range(n):
+        d = dom[pi[k]]
+        if d == dom[pj[k]]:
+            counts[d + 1] += 1
+        else:
+            n_cross += 1
+    for d in range(ndom):
+        counts[d + 1] += counts[d]
+    order = np.empty(n, np.int64)
+    fill = counts[:-1].copy()
+    cross = np.empty(n_cross, np.int64)
+    m = 0
+    for k in range(n):
+        d = dom[pi[k]]
+        if d == dom[pj[k]]:
+            order[fill[d]] = k
+            fill[d] += 1
+        else:
+            cross[m] = k
+            m += 1
+    corder, coffsets = colour_pairs(pi[cross], pj[cross], n_cross, npart)
+    base = counts[ndom]
+    for q in range(n_cross):
+        order[base + q] = cross[corder[q]]
+    nc = coffsets.shape[0] - 1
+    offsets = np.empty(ndom + 1 + max(nc, 0), np.int64)
+    offsets[: ndom + 1] = counts
+    for c in range(nc):
+        offsets[ndom + 1 + c] = base + coffsets[c + 1]
+    return order, offsets
+
+
 class NeighbourFinder(abc.ABC):
     """Base class: maintains candidate pairs for a maximum reach.
 
@@ -104,11 +204,14 @@ class NeighbourFinder(abc.ABC):
     skin : extra list radius [length]; None (default): adaptive, see the module
         docstring
     rebuild_target : steps between rebuilds the adaptive skin aims at (default 100)
+    domain_width : narrowest slab of the list order [reach] (default 8; see the
+        module docstring)
     """
 
     registered_name = ""
 
-    def __init__(self, skin: float | None = None, rebuild_target: int = 100):
+    def __init__(self, skin: float | None = None, rebuild_target: int = 100,
+                 domain_width: float = DEFAULT_DOMAIN_WIDTH):
         if skin is not None and not (np.isfinite(skin) and skin >= 0):
             raise ValueError(f"skin must be a non-negative number, got {skin!r}")
         if int(rebuild_target) < 1:
@@ -116,13 +219,19 @@ class NeighbourFinder(abc.ABC):
         self.adaptive = skin is None
         self.skin = 0.3 if skin is None else float(skin)
         self.rebuild_target = int(rebuild_target)
+        if not (np.isfinite(domain_width) and domain_width > 0):
+            raise ValueError(f"domain_width must be a positive number, got {domain_width!r}")
+        self.domain_width = float(domain_width)
         self._since = 0       # list updates since the last build
         self._consumed = 0.0  # skin used up when the rebuild was triggered
         self.pairs_i = np.zeros(0, np.int64)
         self.pairs_j = np.zeros(0, np.int64)
         self.n_pairs = 0
         self.n_builds = 0
-        self.colour_offsets = np.zeros(1, np.int64)
+        self.block_offsets = np.zeros(1, np.int64)
+        self.n_domains = 1
+        #: threads for the displacement check (set by the force model)
+        self.threads = 1
         self.colour_overflow = False
         self._ref_pos: np.ndarray | None = None
         self._ref_offset = 0.0
@@ -144,8 +253,14 @@ class NeighbourFinder(abc.ABC):
         if self._ref_pos is None or self._ref_pos.shape != state.positions.shape:
             return True
         lx, ly, lz = state.box.lengths
-        d2 = max_displacement_sq(state.positions, self._ref_pos, lx, ly, lz,
-                                 state.box.periodic_z)
+        if self.threads > 1:
+            from ..integrators.parallel_kernels import max_displacement_sq_parallel
+
+            d2 = max_displacement_sq_parallel(self.threads, state.positions, self._ref_pos,
+                                              lx, ly, lz, state.box.periodic_z)
+        else:
+            d2 = max_displacement_sq(state.positions, self._ref_pos, lx, ly, lz,
+                                     state.box.periodic_z)
         # a pair's distance changes by at most 2 d_max, and across the sheared z
         # boundary also by the change of the offset; that must stay <= skin
         used = 2.0 * float(np.sqrt(d2)) + abs(state.le_offset - self._ref_offset)
@@ -167,8 +282,11 @@ class NeighbourFinder(abc.ABC):
     def build(self, state) -> None:
         self._build(state)
         n = self.n_pairs
-        order, self.colour_offsets = colour_pairs(self.pairs_i, self.pairs_j, n, state.n)
-        self.colour_overflow = len(self.colour_offsets) > 257
+        self.n_domains = domain_count(state.box.lengths[1], self._reach, self.domain_width)
+        order, self.block_offsets = order_pairs(self.pairs_i, self.pairs_j, n, state.n,
+                                                state.positions[:, 1], state.box.lengths[1],
+                                                self.n_domains)
+        self.colour_overflow = len(self.block_offsets) > self.n_domains + 257
         self.pairs_i[:n] = self.pairs_i[:n][order]
         self.pairs_j[:n] = self.pairs_j[:n][order]
         self._ref_pos = state.positions.copy()
@@ -179,7 +297,7 @@ class NeighbourFinder(abc.ABC):
     @abc.abstractmethod
     def _build(self, state) -> None:
         """Fill ``pairs_i``, ``pairs_j`` and ``n_pairs`` in lexicographic order, i < j
-        (the base class then colours and reorders them)."""
+        (the base class then puts them in the list order)."""
 
     @property
     def pairs(self):

@@ -115,6 +115,7 @@ PARAMETER_KINDS: dict[str, str] = {
     "control": STRING,
     # neighbours
     "skin": "length",
+    "domain_width": "dimensionless",
     # observables
     "every": INTEGER,
     "margin": "length",
