@@ -239,3 +239,34 @@ def test_sweep_kernels_with_overflow_block_identical():
             out.append((v, w, imp, store, vt, imp_t, store_t, c, bound, force, torque, pf))
         for x, y in zip(*out, strict=True):
             assert np.array_equal(x, y)
+
+
+@pytest.mark.parametrize("pieces", [2, 3, 8])
+def test_motion_kernels_in_pieces_identical(pieces):
+    """Position updates and kicks split into pieces: the serial result, and a NaN
+    velocity still reported as the largest speed."""
+    from lubdyn.integrators import motion
+
+    rng = np.random.default_rng(pieces)
+    n = 101
+    pos0 = rng.uniform(-1, 13, (n, 3))
+    vel0 = rng.normal(0, 5, (n, 3))
+    f0, f1 = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    inv_m = rng.uniform(0.1, 1, n)
+    args = (0.01, 12.0, 12.0, 12.0, True, 0.7, 0.3)
+    for nan in (False, True):
+        v_in = vel0.copy()
+        if nan:
+            v_in[57, 1] = np.nan
+        out = []
+        for threads in (1, pieces):
+            p, v = pos0.copy(), v_in.copy()
+            m1 = motion.advance_positions(p, v, *args, threads=threads)
+            m2 = motion.advance_positions_quadratic(p, v, f0, inv_m, *args, threads=threads)
+            k = np.empty_like(v)
+            motion.kick(v, f0, inv_m, 0.3, k, threads=threads)
+            motion.kick_average(v, f0, f1, inv_m, 0.2, threads=threads)
+            out.append((p, v, k, np.array([m1, m2])))
+        for x, y in zip(*out, strict=True):
+            assert np.array_equal(x, y, equal_nan=True)
+        assert np.isnan(out[0][3]).all() == nan and np.isnan(out[1][3]).all() == nan

@@ -68,21 +68,23 @@ class VelocityVerlet(Integrator):
         lx, ly, lz = state.box.lengths
         advance_le_offset(state, model.boundary, dt)  # wrap with the offset at t + dt
         off, dv = le_params(state, model.boundary)
+        nt = model.threads
         vmax2 = advance_positions_quadratic(state.positions, state.velocities, f0, state.inv_m,
-                                            dt, lx, ly, lz, state.box.periodic_z, off, dv)
+                                            dt, lx, ly, lz, state.box.periodic_z, off, dv,
+                                            threads=nt)
         if self._vs is None or self._vs.shape != state.velocities.shape:
             self._vs = np.empty_like(state.velocities)
             self._ws = np.empty_like(state.velocities)
         v_star, w_star = self._vs, (self._ws if rot else None)
-        kick(state.velocities, f0, state.inv_m, self.lambda_ * dt, v_star)
+        kick(state.velocities, f0, state.inv_m, self.lambda_ * dt, v_star, threads=nt)
         if rot:
-            kick(state.omegas, t0, state.inv_i, self.lambda_ * dt, w_star)
+            kick(state.omegas, t0, state.inv_i, self.lambda_ * dt, w_star, threads=nt)
         model.prepare(state)
         gaps = model.prepared_min_gaps(state)  # the geometry is at the new positions
         f1, t1, pf, wf = model.total_forces(state, v_star, w_star, want_pair_forces)
-        kick_average(state.velocities, f0, f1, state.inv_m, 0.5 * dt)
+        kick_average(state.velocities, f0, f1, state.inv_m, 0.5 * dt, threads=nt)
         if rot:
-            kick_average(state.omegas, t0, t1, state.inv_i, 0.5 * dt)
+            kick_average(state.omegas, t0, t1, state.inv_i, 0.5 * dt, threads=nt)
         self._f, self._t = f1, t1
         self.pair_force, self.wall_force = pf, wf
         state.time += dt
@@ -103,12 +105,13 @@ class Euler(Integrator):
         advance_le_offset(state, model.boundary, dt)  # wrap with the offset at t + dt
         off, dv = le_params(state, model.boundary)
         v_old = state.velocities.copy()
+        nt = model.threads
         vmax2 = advance_positions(state.positions, v_old, dt, lx, ly, lz,
-                                  state.box.periodic_z, off, dv)
+                                  state.box.periodic_z, off, dv, threads=nt)
         # v_old received the Lees-Edwards velocity shift of particles that crossed z
-        kick(v_old, f, state.inv_m, dt, state.velocities)
+        kick(v_old, f, state.inv_m, dt, state.velocities, threads=nt)
         if t is not None:
-            kick(state.omegas, t, state.inv_i, dt, state.omegas)
+            kick(state.omegas, t, state.inv_i, dt, state.omegas, threads=nt)
         state.time += dt
         state.step += 1
         return StepInfo(max_speed=float(np.sqrt(vmax2)))

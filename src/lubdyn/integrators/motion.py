@@ -35,14 +35,14 @@ def _wrap(x, y, z, lx, ly, lz, periodic_z, le_offset, le_dv):
 
 
 @nb.njit(cache=True)
-def advance_positions(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv):
+def advance_positions_kernel(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv):
     """``x += dt v`` and wrap into the box; returns the largest squared speed (NaN
     propagates). Crossing z with Lees-Edwards shifts x by the offset and v_x by
     ``le_dv = gdot Lz``."""
     vmax2 = 0.0
     for p in range(pos.shape[0]):
         v2 = vel[p, 0] * vel[p, 0] + vel[p, 1] * vel[p, 1] + vel[p, 2] * vel[p, 2]
-        if not (v2 <= vmax2):  # also catches NaN
+        if not (v2 <= vmax2) and vmax2 == vmax2:  # a NaN speed sticks
             vmax2 = v2
         x, y, z, dvx = _wrap(pos[p, 0] + dt * vel[p, 0], pos[p, 1] + dt * vel[p, 1],
                              pos[p, 2] + dt * vel[p, 2], lx, ly, lz, periodic_z, le_offset,
@@ -55,13 +55,13 @@ def advance_positions(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv):
 
 
 @nb.njit(cache=True)
-def advance_positions_quadratic(pos, vel, force, inv_m, dt, lx, ly, lz, periodic_z,
+def advance_positions_quadratic_kernel(pos, vel, force, inv_m, dt, lx, ly, lz, periodic_z,
                                 le_offset, le_dv):
     """``x += dt v + dt^2/(2m) F`` (Velocity-Verlet position update) and wrap."""
     vmax2 = 0.0
     for p in range(pos.shape[0]):
         v2 = vel[p, 0] * vel[p, 0] + vel[p, 1] * vel[p, 1] + vel[p, 2] * vel[p, 2]
-        if not (v2 <= vmax2):
+        if not (v2 <= vmax2) and vmax2 == vmax2:  # a NaN speed sticks
             vmax2 = v2
         c = 0.5 * dt * dt * inv_m[p]
         x, y, z, dvx = _wrap(pos[p, 0] + dt * vel[p, 0] + c * force[p, 0],
@@ -94,7 +94,7 @@ def advance_le_offset(state, boundary, dt) -> None:
 
 
 @nb.njit(cache=True)
-def kick(vel, force, inv_m, c, out):
+def kick_kernel(vel, force, inv_m, c, out):
     """``out = vel + c F / m`` (per particle)."""
     for p in range(vel.shape[0]):
         f = c * inv_m[p]
@@ -104,10 +104,57 @@ def kick(vel, force, inv_m, c, out):
 
 
 @nb.njit(cache=True)
-def kick_average(vel, f0, f1, inv_m, c):
+def kick_average_kernel(vel, f0, f1, inv_m, c):
     """``vel += c (F0 + F1) / m`` in place."""
     for p in range(vel.shape[0]):
         f = c * inv_m[p]
         vel[p, 0] += f * (f0[p, 0] + f1[p, 0])
         vel[p, 1] += f * (f0[p, 1] + f1[p, 1])
         vel[p, 2] += f * (f0[p, 2] + f1[p, 2])
+
+
+# ---------------------------------------------------------------------------- dispatch
+# The integrators call these; ``threads > 1`` runs the per-particle kernels in equal
+# pieces (:mod:`lubdyn.integrators.parallel_kernels`), with the same result.
+
+
+def advance_positions(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv, threads=1):
+    """:func:`advance_positions_kernel` on ``threads`` threads."""
+    if threads > 1:
+        from .parallel_kernels import advance_positions_parallel
+
+        return advance_positions_parallel(threads, pos, vel, dt, lx, ly, lz, periodic_z,
+                                          le_offset, le_dv)
+    return advance_positions_kernel(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv)
+
+
+def advance_positions_quadratic(pos, vel, force, inv_m, dt, lx, ly, lz, periodic_z,
+                                le_offset, le_dv, threads=1):
+    """:func:`advance_positions_quadratic_kernel` on ``threads`` threads."""
+    if threads > 1:
+        from .parallel_kernels import advance_positions_quadratic_parallel
+
+        return advance_positions_quadratic_parallel(threads, pos, vel, force, inv_m, dt, lx,
+                                                    ly, lz, periodic_z, le_offset, le_dv)
+    return advance_positions_quadratic_kernel(pos, vel, force, inv_m, dt, lx, ly, lz,
+                                              periodic_z, le_offset, le_dv)
+
+
+def kick(vel, force, inv_m, c, out, threads=1):
+    """:func:`kick_kernel` on ``threads`` threads."""
+    if threads > 1:
+        from .parallel_kernels import kick_parallel
+
+        kick_parallel(threads, vel, force, inv_m, c, out)
+    else:
+        kick_kernel(vel, force, inv_m, c, out)
+
+
+def kick_average(vel, f0, f1, inv_m, c, threads=1):
+    """:func:`kick_average_kernel` on ``threads`` threads."""
+    if threads > 1:
+        from .parallel_kernels import kick_average_parallel
+
+        kick_average_parallel(threads, vel, f0, f1, inv_m, c)
+    else:
+        kick_average_kernel(vel, f0, f1, inv_m, c)

@@ -56,6 +56,12 @@ from ..geometry import active_pairs_kernel
 from ..interactions.lubrication import ball_melrose_kernel
 from ..interactions.repulsion import dlvo_kernel
 from ..neighbours.base import max_displacement_sq
+from .motion import (
+    advance_positions_kernel,
+    advance_positions_quadratic_kernel,
+    kick_average_kernel,
+    kick_kernel,
+)
 from .pair_algebra import (
     explicit_pair_forces,
     max_stiffness,
@@ -349,6 +355,64 @@ def max_displacement_sq_parallel(nt, pos, ref, lx, ly, lz, periodic_z):
         if part[t] > m:
             m = part[t]
     return m
+
+
+# ---------------------------------------------------------------------------- motion
+
+
+@nb.njit(cache=True, inline="always")
+def _max_nan(part):
+    """Largest entry; NaN if any is NaN (as the serial kernels report it)."""
+    m = 0.0
+    for t in range(part.shape[0]):
+        if not (part[t] <= m) and m == m:
+            m = part[t]
+    return m
+
+
+@nb.njit(parallel=True, cache=True)
+def advance_positions_parallel(nt, pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv):
+    """:func:`~lubdyn.integrators.motion.advance_positions_kernel` in equal pieces."""
+    part = np.zeros(nt)
+    n = pos.shape[0]
+    for t in nb.prange(nt):
+        a, b = _piece(0, n, t, nt)
+        part[t] = advance_positions_kernel(pos[a:b], vel[a:b], dt, lx, ly, lz, periodic_z,
+                                           le_offset, le_dv)
+    return _max_nan(part)
+
+
+@nb.njit(parallel=True, cache=True)
+def advance_positions_quadratic_parallel(nt, pos, vel, force, inv_m, dt, lx, ly, lz,
+                                         periodic_z, le_offset, le_dv):
+    """:func:`~lubdyn.integrators.motion.advance_positions_quadratic_kernel` in
+    equal pieces."""
+    part = np.zeros(nt)
+    n = pos.shape[0]
+    for t in nb.prange(nt):
+        a, b = _piece(0, n, t, nt)
+        part[t] = advance_positions_quadratic_kernel(pos[a:b], vel[a:b], force[a:b],
+                                                     inv_m[a:b], dt, lx, ly, lz, periodic_z,
+                                                     le_offset, le_dv)
+    return _max_nan(part)
+
+
+@nb.njit(parallel=True, cache=True)
+def kick_parallel(nt, vel, force, inv_m, c, out):
+    """:func:`~lubdyn.integrators.motion.kick_kernel` in equal pieces."""
+    n = vel.shape[0]
+    for t in nb.prange(nt):
+        a, b = _piece(0, n, t, nt)
+        kick_kernel(vel[a:b], force[a:b], inv_m[a:b], c, out[a:b])
+
+
+@nb.njit(parallel=True, cache=True)
+def kick_average_parallel(nt, vel, f0, f1, inv_m, c):
+    """:func:`~lubdyn.integrators.motion.kick_average_kernel` in equal pieces."""
+    n = vel.shape[0]
+    for t in nb.prange(nt):
+        a, b = _piece(0, n, t, nt)
+        kick_average_kernel(vel[a:b], f0[a:b], f1[a:b], inv_m[a:b], c)
 
 
 # ---------------------------------------------------------------------------- geometry

@@ -393,7 +393,8 @@ class SemiImplicit(Integrator):
         advance_le_offset(state, model.boundary, dt)  # wrap with the offset at t + dt
         off, dv = le_params(state, model.boundary)
         vmax2 = advance_positions(state.positions, state.velocities, dt, lx, ly, lz,
-                                  state.box.periodic_z, off, dv)
+                                  state.box.periodic_z, off, dv,
+                                  threads=getattr(model, "threads", 1))
         state.time += dt
         state.step += 1
         ev, ew = self.control.last_error if checked else (np.nan, np.nan)
