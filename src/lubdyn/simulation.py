@@ -101,7 +101,7 @@ class Simulation:
         (default: 50 times the largest imposed speed, or none without shear)
     snapshot_every : steps between in-memory copies of the last healthy state
     threads : threads for the per-step kernels (default 1). More than one runs the
-        colour-parallel kernels (:mod:`lubdyn.integrators.parallel_kernels`), which
+        block-parallel kernels (:mod:`lubdyn.integrators.parallel_kernels`), which
         give bit-for-bit the single-thread trajectory; they are compiled on first
         use. Counts above numba's limit (``NUMBA_NUM_THREADS``, normally the number
         of cores) are reduced to it with a warning.
