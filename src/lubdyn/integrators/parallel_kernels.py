@@ -126,16 +126,42 @@ def _piece(a, m, t, nt):
     return a + (m * t) // nt, a + (m * (t + 1)) // nt
 
 
-@nb.njit(cache=True, inline="always")
-def _slabs(offsets, ndom, t, nt):
-    """Start and end of the pairs of the slabs of thread ``t`` of ``nt``."""
-    return offsets[(ndom * t) // nt], offsets[(ndom * (t + 1)) // nt]
+@nb.njit(cache=True)
+def _schedule(offsets, ndom, min_block, nt):
+    """The phases of a block-parallel pass over a list of blocks.
 
-
-@nb.njit(cache=True, inline="always")
-def _slabs_parallel(offsets, ndom, min_block, nt):
-    """Whether the slab blocks are swept by several threads at once."""
-    return nt >= 2 and ndom >= 2 and offsets[ndom] >= min_block
+    Returns ``(ranges, serial)``: phase ``p`` gives thread ``t`` the pairs
+    ``ranges[p, t, 0] : ranges[p, t, 1]``; a ``serial`` phase has one range (thread
+    0's) and runs without starting a parallel region. The first phase sweeps the
+    ``ndom`` slab blocks (a contiguous run of slabs per thread), then each colour
+    block is one phase, split into equal pieces. Slabs, short blocks, the overflow
+    colour and ``nt < 2`` run serially, in list order.
+    """
+    nb_ = offsets.shape[0] - 1
+    ranges = np.zeros((nb_ + 1, max(nt, 1), 2), np.int64)
+    serial = np.zeros(nb_ + 1, np.bool_)
+    q = 0
+    first = 0
+    if nt >= 2 and ndom >= 2 and offsets[ndom] >= min_block:
+        for t in range(nt):
+            ranges[q, t, 0] = offsets[(ndom * t) // nt]
+            ranges[q, t, 1] = offsets[(ndom * (t + 1)) // nt]
+        q += 1
+        first = ndom
+    for c in range(first, nb_):
+        a = offsets[c]
+        m = offsets[c + 1] - a
+        if m <= 0:
+            continue
+        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
+            ranges[q, 0, 0] = a
+            ranges[q, 0, 1] = a + m
+            serial[q] = True
+        else:
+            for t in range(nt):
+                ranges[q, t, 0], ranges[q, t, 1] = _piece(a, m, t, nt)
+        q += 1
+    return ranges[:q], serial[:q]
 
 
 # ---------------------------------------------------------------------------- sweeps
@@ -146,111 +172,76 @@ def sweep_pairs_rot_parallel(nt, offsets, ndom, min_block, pi, pj, e, r, ai, aj,
                              sh, pu, tw, f, kst, lookahead, h, vel, omg, inv_m, inv_i,
                              accumulate, imp, gap, limit, relax, store):
     """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_rot` over the active
-    pairs (``offsets``: active block offsets, the first ``ndom`` blocks slabs):
-    the slabs concurrently, then colour by colour, parallel within each colour."""
-    if _slabs_parallel(offsets, ndom, min_block, nt):
-        for t in nb.prange(nt):
-            a, b = _slabs(offsets, ndom, t, nt)
+    pairs (``offsets``: active block offsets, the first ``ndom`` blocks slabs), in
+    the phases of :func:`_schedule`."""
+    ranges, serial = _schedule(offsets, ndom, min_block, nt)
+    for q in range(ranges.shape[0]):
+        if serial[q]:  # no parallel region for a short or serial block
+            a = ranges[q, 0, 0]
+            b = ranges[q, 0, 1]
             sweep_pairs_rot(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
                             shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
                             kst[a:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
                             imp[a:b], gap[a:b], limit, relax, store[a:b])
-        first = ndom
-    else:
-        first = 0
-    for c in range(first, offsets.shape[0] - 1):
-        a = offsets[c]
-        m = offsets[c + 1] - a
-        if m <= 0:
             continue
-        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
-            b = a + m
-            sweep_pairs_rot(m, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
+        for t in nb.prange(nt):
+            a = ranges[q, t, 0]
+            b = ranges[q, t, 1]
+            sweep_pairs_rot(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
                             shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
                             kst[a:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
                             imp[a:b], gap[a:b], limit, relax, store[a:b])
-            continue
-        for t in nb.prange(nt):
-            s, b = _piece(a, m, t, nt)
-            sweep_pairs_rot(b - s, pi[s:b], pj[s:b], e[s:b], r[s:b], ai[s:b], aj[s:b],
-                            shift[s:b], sq[s:b], sh[s:b], pu[s:b], tw[s:b], f[s:b],
-                            kst[s:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
-                            imp[s:b], gap[s:b], limit, relax, store[s:b])
 
 
 @nb.njit(parallel=True, cache=True)
 def sweep_pairs_trans_parallel(nt, offsets, ndom, min_block, pi, pj, e, shift, sq, sh, f,
                                kst, lookahead, h, vel, inv_m, accumulate, imp, gap, limit,
                                relax, store):
-    """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_trans`: the slabs
-    concurrently, then parallel within each colour."""
-    if _slabs_parallel(offsets, ndom, min_block, nt):
-        for t in nb.prange(nt):
-            a, b = _slabs(offsets, ndom, t, nt)
+    """:func:`~lubdyn.integrators.pair_algebra.sweep_pairs_trans` in the phases of
+    :func:`_schedule`."""
+    ranges, serial = _schedule(offsets, ndom, min_block, nt)
+    for q in range(ranges.shape[0]):
+        if serial[q]:  # no parallel region for a short or serial block
+            a = ranges[q, 0, 0]
+            b = ranges[q, 0, 1]
             sweep_pairs_trans(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b],
                               sh[a:b], f[a:b], kst[a:b], lookahead, h, vel, inv_m,
                               accumulate, imp[a:b], gap[a:b], limit, relax, store[a:b])
-        first = ndom
-    else:
-        first = 0
-    for c in range(first, offsets.shape[0] - 1):
-        a = offsets[c]
-        m = offsets[c + 1] - a
-        if m <= 0:
-            continue
-        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
-            b = a + m
-            sweep_pairs_trans(m, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b], sh[a:b],
-                              f[a:b], kst[a:b], lookahead, h, vel, inv_m, accumulate,
-                              imp[a:b], gap[a:b], limit, relax, store[a:b])
             continue
         for t in nb.prange(nt):
-            s, b = _piece(a, m, t, nt)
-            sweep_pairs_trans(b - s, pi[s:b], pj[s:b], e[s:b], shift[s:b], sq[s:b],
-                              sh[s:b], f[s:b], kst[s:b], lookahead, h, vel, inv_m,
-                              accumulate, imp[s:b], gap[s:b], limit, relax, store[s:b])
+            a = ranges[q, t, 0]
+            b = ranges[q, t, 1]
+            sweep_pairs_trans(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b],
+                              sh[a:b], f[a:b], kst[a:b], lookahead, h, vel, inv_m,
+                              accumulate, imp[a:b], gap[a:b], limit, relax, store[a:b])
 
 
 @nb.njit(parallel=True, cache=True)
 def project_gap_limits_parallel(nt, offsets, ndom, min_block, pi, pj, e, shift, gap, vel,
                                 inv_m, limit, accumulate, imp, h_total, bound):
-    """:func:`~lubdyn.integrators.pair_algebra.project_gap_limits`: the slabs
-    concurrently, then parallel within each colour; returns the number of pairs
-    corrected and lowers ``bound[0]`` to the smallest certified post-step gap, as
-    the serial pass does."""
-    count = 0
+    """:func:`~lubdyn.integrators.pair_algebra.project_gap_limits` in the phases of
+    :func:`_schedule`; returns the number of pairs corrected and lowers
+    ``bound[0]`` to the smallest certified post-step gap, as the serial pass does."""
+    ranges, serial = _schedule(offsets, ndom, min_block, nt)
     part = np.zeros(nt, np.int64)
     bounds = np.full((nt, 1), np.inf)
-    if _slabs_parallel(offsets, ndom, min_block, nt):
-        for t in nb.prange(nt):
-            a, b = _slabs(offsets, ndom, t, nt)
-            part[t] = project_gap_limits(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b],
-                                         gap[a:b], vel, inv_m, limit, accumulate, imp[a:b],
-                                         h_total, bounds[t])
-        for t in range(nt):
-            count += part[t]
-        first = ndom
-    else:
-        first = 0
-    for c in range(first, offsets.shape[0] - 1):
-        a = offsets[c]
-        m = offsets[c + 1] - a
-        if m <= 0:
-            continue
-        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
-            b = a + m
-            count += project_gap_limits(m, pi[a:b], pj[a:b], e[a:b], shift[a:b], gap[a:b],
-                                        vel, inv_m, limit, accumulate, imp[a:b], h_total,
-                                        bound)
+    for q in range(ranges.shape[0]):
+        if serial[q]:  # no parallel region for a short or serial block
+            a = ranges[q, 0, 0]
+            b = ranges[q, 0, 1]
+            part[0] += project_gap_limits(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b],
+                                          gap[a:b], vel, inv_m, limit, accumulate, imp[a:b],
+                                          h_total, bounds[0])
             continue
         for t in nb.prange(nt):
-            s, b = _piece(a, m, t, nt)
-            part[t] = project_gap_limits(b - s, pi[s:b], pj[s:b], e[s:b], shift[s:b],
-                                         gap[s:b], vel, inv_m, limit, accumulate, imp[s:b],
-                                         h_total, bounds[t])
-        for t in range(nt):
-            count += part[t]
+            a = ranges[q, t, 0]
+            b = ranges[q, t, 1]
+            part[t] += project_gap_limits(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b],
+                                          gap[a:b], vel, inv_m, limit, accumulate, imp[a:b],
+                                          h_total, bounds[t])
+    count = 0
     for t in range(nt):
+        count += part[t]
         if bounds[t, 0] < bound[0]:
             bound[0] = bounds[t, 0]
     return count
@@ -277,34 +268,24 @@ def max_stiffness_parallel(nt, n, pi, pj, sq, kst, lookahead, inv_m):
 def explicit_pair_forces_parallel(nt, offsets, ndom, min_block, pi, pj, e, r, ai, aj, shift,
                                   sq, sh, pu, tw, f, vel, omg, rotation, force, torque, store,
                                   pair_force):
-    """:func:`~lubdyn.integrators.pair_algebra.explicit_pair_forces`: the slabs
-    concurrently, then parallel within each colour (every particle receives its
-    contributions in list order)."""
-    if _slabs_parallel(offsets, ndom, min_block, nt):
-        for t in nb.prange(nt):
-            a, b = _slabs(offsets, ndom, t, nt)
+    """:func:`~lubdyn.integrators.pair_algebra.explicit_pair_forces` in the phases
+    of :func:`_schedule` (every particle receives its contributions in list
+    order)."""
+    ranges, serial = _schedule(offsets, ndom, min_block, nt)
+    for q in range(ranges.shape[0]):
+        if serial[q]:  # no parallel region for a short or serial block
+            a = ranges[q, 0, 0]
+            b = ranges[q, 0, 1]
             explicit_pair_forces(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
                                  shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
                                  vel, omg, rotation, force, torque, store, pair_force[a:b])
-        first = ndom
-    else:
-        first = 0
-    for c in range(first, offsets.shape[0] - 1):
-        a = offsets[c]
-        m = offsets[c + 1] - a
-        if m <= 0:
-            continue
-        if c < ndom or c - ndom >= OVERFLOW_COLOUR or m < min_block or nt < 2:
-            b = a + m
-            explicit_pair_forces(m, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
-                                 shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
-                                 vel, omg, rotation, force, torque, store, pair_force[a:b])
             continue
         for t in nb.prange(nt):
-            s, b = _piece(a, m, t, nt)
-            explicit_pair_forces(b - s, pi[s:b], pj[s:b], e[s:b], r[s:b], ai[s:b], aj[s:b],
-                                 shift[s:b], sq[s:b], sh[s:b], pu[s:b], tw[s:b], f[s:b],
-                                 vel, omg, rotation, force, torque, store, pair_force[s:b])
+            a = ranges[q, t, 0]
+            b = ranges[q, t, 1]
+            explicit_pair_forces(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
+                                 shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
+                                 vel, omg, rotation, force, torque, store, pair_force[a:b])
 
 
 # ---------------------------------------------------------------------------- laws
