@@ -251,3 +251,11 @@ def test_packing_is_deterministic_and_cached():
     a = build_simulation(s).state.positions
     b = build_simulation(copy.deepcopy(small_scene())).state.positions
     assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("radius", [1e300, 1e155])
+def test_a_huge_radius_with_phi_is_a_scene_error(radius):
+    """Found by the scene fuzzer: radius**3 overflowed into an OverflowError."""
+    with pytest.raises(SceneError) as e:
+        load_scene(small_scene(particles={"phi": 0.3, "seed": 1, "radius": radius}))
+    assert field_of(e) == "particles.phi"

@@ -605,9 +605,9 @@ def _resolve_particles(raw, box: Box, boundary: str, base_dir: Path, arrays: dic
                              f"choose 0 < phi <= {PHI_MAX} (dense suspensions: 0.40-0.58).")
         if radii.size > 1:
             raise SceneError("particles.radius", "a list of radii needs n or positions, not phi.")
-        a3 = float(radii[0]) ** 3 if dist is None else \
-            float(p["radius"]) ** 3 * mean_cubed_factor(dist)
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"):  # float64 powers overflow to inf, not raise
+            a3 = float(np.float64(radii[0]) ** 3 if dist is None else
+                       np.float64(p["radius"]) ** 3 * mean_cubed_factor(dist))
             count = float(phi) * float(box.volume) / (4.0 / 3.0 * math.pi * a3) \
                 if a3 > 0 else math.inf
         if not (math.isfinite(count) and count <= MAX_PARTICLES):
@@ -616,6 +616,9 @@ def _resolve_particles(raw, box: Box, boundary: str, base_dir: Path, arrays: dic
                              f"than lubdyn handles ({MAX_PARTICLES:.0e}).",
                              "check the box lengths and the radius (and their units).")
         n = int(round(count))
+        if n < 1:
+            raise SceneError("particles.phi", f"phi = {phi} leaves no particle in this box.",
+                             "increase phi or the box size.")
         if dist is not None:
             from ..polydisperse import sample_radii
 
