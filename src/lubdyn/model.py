@@ -87,6 +87,19 @@ class ForceModel:
         self.threads = int(threads)
         self.parallel_min_block = 256
 
+    @property
+    def threads(self) -> int:
+        """Threads (pieces) of the per-step kernels; setting it also sets those of
+        the pair geometry and of the neighbour finder's displacement check."""
+        return self._threads
+
+    @threads.setter
+    def threads(self, value: int) -> None:
+        self._threads = int(value)
+        self.geometry.threads = self._threads
+        if hasattr(self.neighbours, "threads"):
+            self.neighbours.threads = self._threads
+
     # -- set-up -----------------------------------------------------------------
     def setup(self, state) -> None:
         amax = float(state.radii.max()) if state.n else 1.0
@@ -107,8 +120,6 @@ class ForceModel:
     def prepare(self, state) -> None:
         """Neighbours, pair geometry, wall pairs, resistances and central forces."""
         if self.has_pairs:
-            if hasattr(self.neighbours, "threads"):
-                self.neighbours.threads = self.threads
             self.neighbours.update(state)
             ci, cj = self.neighbours.pairs_i, self.neighbours.pairs_j
             coff = None
@@ -118,7 +129,6 @@ class ForceModel:
                 coff = getattr(self.neighbours, "block_offsets", None)
                 if coff is None or len(coff) < 1 or coff[-1] != self.neighbours.n_pairs:
                     coff = None
-            self.geometry.threads = self.threads
             self.geometry.update(state, ci, cj, self.neighbours.n_pairs, self.reach_factor,
                                  self.max_gap_factor, self.le_dv, coff,
                                  getattr(self.neighbours, "n_domains", 1))
