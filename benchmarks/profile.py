@@ -34,7 +34,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from lubdyn.bench import PAPER, make_scene, n_for, packing_file
+from lubdyn.bench import PAPER, lateral_box, make_scene, n_for, packing_file
 
 PHASES = ("neighbour check", "neighbour rebuild", "geometry", "lubrication law", "repulsion",
           "walls", "prepare (rest)", "sweep-control stiffness", "sweeps",
@@ -162,6 +162,9 @@ def main(argv=None) -> int:
                    help="explicit ones run at dt = 1e-5 (their stable step here)")
     p.add_argument("--size", type=float, default=PAPER["size"],
                    help="box edge (default 32, the paper's)")
+    p.add_argument("--n", type=int, default=None,
+                   help="instead of --size: N particles in the scaling benchmark's box "
+                        "(height 32, x = y grown; lubdyn.bench.lateral_box)")
     p.add_argument("--cache-dir", default=str(Path(tempfile.gettempdir()) /
                                               "lubdyn-bench-packings"))
     p.add_argument("--json", help="also write the table as JSON here")
@@ -169,7 +172,7 @@ def main(argv=None) -> int:
 
     from lubdyn.scene import build_simulation, load_scene
 
-    box = [args.size] * 3
+    box = lateral_box(args.n, PAPER["phi"]) if args.n else [args.size] * 3
     n = n_for(box, PAPER["phi"])
     pos = packing_file(Path(args.cache_dir), box, n, "walls")
     dt = None if args.integrator == "semi_implicit" else 1e-5
@@ -185,7 +188,8 @@ def main(argv=None) -> int:
     total = time.perf_counter() - t0
     rows = table(timers, total, args.steps)
     ms = 1e3 * total / args.steps
-    print(f"paper scene: N = {sim.state.n}, box {args.size:g}, threads {args.threads}, "
+    edges = " x ".join(f"{x:.4g}" for x in box)
+    print(f"paper scene: N = {sim.state.n}, box {edges}, threads {args.threads}, "
           f"{args.integrator}, control {args.control}; {args.steps} steps after "
           f"{args.warmup} warm-up steps")
     print(f"{ms:.3f} ms/step, {(sim.sweeps_spent - sweeps0) / args.steps:.2f} sweeps/step, "

@@ -132,15 +132,19 @@ def test_active_block_offsets_match_filtered_candidates(domain_width):
         cap = nb_.n_pairs + 1
         out = [np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap),
                np.zeros((cap, 3)), np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap)]
-        tmp = [np.zeros_like(a) for a in out]
+        # two pieces meet in place and need no scratch
+        tmp = [np.zeros((0,) + a.shape[1:], a.dtype) if pieces == 2 else np.zeros_like(a)
+               for a in out]
         off = np.zeros_like(cand_off)
         lx, ly, lz = st.box.lengths
-        n = active_pairs_parallel(pieces, cand_off, st.positions, st.radii, nb_.pairs_i,
+        start, n = active_pairs_parallel(pieces, cand_off, st.positions, st.radii, nb_.pairs_i,
                                   nb_.pairs_j, nb_.n_pairs, lx, ly, lz, st.box.periodic_z,
                                   0.0, 0.0, 3.0, 1.0, *out, *tmp, off)
         assert n == len(ref[0])
+        assert 0 <= start <= nb_.n_pairs - n
+        out = [a[start:start + n] for a in out]
         for x, y in zip(ref, out, strict=True):
-            assert np.array_equal(x, y[:n])
+            assert np.array_equal(x, y)
         # active block offsets: candidates kept before each candidate block offset
         ci, cj = nb_.pairs
         kept = np.isin(ci * st.n + cj, ref[0] * st.n + ref[1])

@@ -37,44 +37,73 @@ def minimum_image(dx, dy, dz, lx, ly, lz, periodic_z, le_offset):
     return dx, dy, dz
 
 
+@nb.njit(cache=True, inline="always")
+def _store_if_active(k, w, pos, radii, cand_i, cand_j, lx, ly, lz, periodic_z, le_offset,
+                     le_dv, reach_factor, max_gap_factor, out_i, out_j, out_r, out_e, out_s,
+                     out_ai, out_aj, out_shift):
+    """Test candidate ``k``; if it is active, write it at output slot ``w`` and
+    return True (the one place where a pair's geometry is computed)."""
+    i = cand_i[k]
+    j = cand_j[k]
+    dz0 = pos[i, 2] - pos[j, 2]
+    dx, dy, dz = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                               dz0, lx, ly, lz, periodic_z, le_offset)
+    r2 = dx * dx + dy * dy + dz * dz
+    ai = radii[i]
+    aj = radii[j]
+    rc = 0.5 * reach_factor * (ai + aj)
+    if r2 >= rc * rc:
+        return False
+    r = np.sqrt(r2)
+    s = r - ai - aj
+    if s * (ai + aj) > max_gap_factor * 2.0 * ai * aj:
+        return False
+    out_i[w] = i
+    out_j[w] = j
+    out_r[w] = r
+    inv = 1.0 / r
+    out_e[w, 0] = dx * inv
+    out_e[w, 1] = dy * inv
+    out_e[w, 2] = dz * inv
+    out_s[w] = s
+    out_ai[w] = ai
+    out_aj[w] = aj
+    out_shift[w] = np.floor(dz0 / lz + 0.5) * le_dv if periodic_z else 0.0
+    return True
+
+
 @nb.njit(cache=True)
 def active_pairs_kernel(pos, radii, cand_i, cand_j, n_cand, lx, ly, lz, periodic_z,
                         le_offset, le_dv, reach_factor, max_gap_factor,
                         out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
     """Keep candidates with ``r < reach_factor (a_i + a_j)/2`` and gap below
-    ``max_gap_factor * a_e`` (a_e = 2 a_i a_j / (a_i + a_j)); return the count.
+    ``max_gap_factor * a_e`` (a_e = 2 a_i a_j / (a_i + a_j)), in candidate order,
+    at the head of the outputs; return the count.
 
     ``out_shift`` receives the x-velocity of j's image relative to j (Lees-Edwards:
     ``k_z gdot Lz`` for a pair across the z boundary, else 0)."""
     n = 0
     for k in range(n_cand):
-        i = cand_i[k]
-        j = cand_j[k]
-        dz0 = pos[i, 2] - pos[j, 2]
-        dx, dy, dz = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
-                                   dz0, lx, ly, lz, periodic_z, le_offset)
-        r2 = dx * dx + dy * dy + dz * dz
-        ai = radii[i]
-        aj = radii[j]
-        rc = 0.5 * reach_factor * (ai + aj)
-        if r2 >= rc * rc:
-            continue
-        r = np.sqrt(r2)
-        s = r - ai - aj
-        if s * (ai + aj) > max_gap_factor * 2.0 * ai * aj:
-            continue
-        out_i[n] = i
-        out_j[n] = j
-        out_r[n] = r
-        inv = 1.0 / r
-        out_e[n, 0] = dx * inv
-        out_e[n, 1] = dy * inv
-        out_e[n, 2] = dz * inv
-        out_s[n] = s
-        out_ai[n] = ai
-        out_aj[n] = aj
-        out_shift[n] = np.floor(dz0 / lz + 0.5) * le_dv if periodic_z else 0.0
-        n += 1
+        if _store_if_active(k, n, pos, radii, cand_i, cand_j, lx, ly, lz, periodic_z,
+                            le_offset, le_dv, reach_factor, max_gap_factor, out_i, out_j,
+                            out_r, out_e, out_s, out_ai, out_aj, out_shift):
+            n += 1
+    return n
+
+
+@nb.njit(cache=True)
+def active_pairs_tail_kernel(pos, radii, cand_i, cand_j, n_cand, lx, ly, lz, periodic_z,
+                             le_offset, le_dv, reach_factor, max_gap_factor, end,
+                             out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
+    """As :func:`active_pairs_kernel`, but the active pairs end at output slot
+    ``end`` (they fill ``[end - count, end)``, still in candidate order); return
+    the count. The candidates are visited last to first."""
+    n = 0
+    for k in range(n_cand - 1, -1, -1):
+        if _store_if_active(k, end - 1 - n, pos, radii, cand_i, cand_j, lx, ly, lz,
+                            periodic_z, le_offset, le_dv, reach_factor, max_gap_factor,
+                            out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
+            n += 1
     return n
 
 
@@ -122,6 +151,9 @@ class PairGeometry:
 
     capacity: int = 0
     n: int = 0
+    #: where the active list starts in the work arrays (the parallel pass
+    #: builds it in place around the thread boundary; 0 for the serial pass)
+    start: int = 0
     _i: np.ndarray = attrs.field(factory=lambda: np.zeros(0, np.int64))
     _j: np.ndarray = attrs.field(factory=lambda: np.zeros(0, np.int64))
     _r: np.ndarray = attrs.field(factory=lambda: np.zeros(0))
@@ -165,6 +197,7 @@ class PairGeometry:
                                   max_gap_factor, le_dv, cand_offsets)
             return
         self.block_offsets = None
+        self.start = 0
         self.n = active_pairs_kernel(state.positions, state.radii, cand_i, cand_j, n_cand,
                                      lx, ly, lz, state.box.periodic_z, state.le_offset, le_dv,
                                      reach_factor, max_gap_factor,
@@ -175,27 +208,28 @@ class PairGeometry:
                          le_dv, cand_offsets) -> None:
         from .integrators.parallel_kernels import active_pairs_parallel
 
-        if self._tmp is None or self._tmp[0].shape[0] < self.capacity:
-            self._tmp = tuple(_grow(a, self.capacity) for a in (
+        # scratch for the thread pairs after the first (none with two threads)
+        need = self.capacity if self.threads > 2 else 0
+        if self._tmp is None or self._tmp[0].shape[0] != need:
+            self._tmp = tuple(_grow(a, need) for a in (
                 self._i, self._j, self._r, self._e, self._s, self._ai, self._aj, self._shift))
         offsets = np.zeros(cand_offsets.shape[0], np.int64)
         lx, ly, lz = state.box.lengths
-        self.n = active_pairs_parallel(self.threads, cand_offsets, state.positions,
-                                       state.radii, cand_i, cand_j, n_cand, lx, ly, lz,
-                                       state.box.periodic_z, state.le_offset, le_dv,
-                                       reach_factor, max_gap_factor, self._i, self._j,
-                                       self._r, self._e, self._s, self._ai, self._aj,
-                                       self._shift, *self._tmp, offsets)
+        self.start, self.n = active_pairs_parallel(
+            self.threads, cand_offsets, state.positions, state.radii, cand_i, cand_j, n_cand,
+            lx, ly, lz, state.box.periodic_z, state.le_offset, le_dv, reach_factor,
+            max_gap_factor, self._i, self._j, self._r, self._e, self._s, self._ai, self._aj,
+            self._shift, *self._tmp, offsets)
         self.block_offsets = offsets
 
-    i = property(lambda self: self._i[: self.n])
-    j = property(lambda self: self._j[: self.n])
-    r = property(lambda self: self._r[: self.n])
-    e = property(lambda self: self._e[: self.n])
-    s = property(lambda self: self._s[: self.n])
-    ai = property(lambda self: self._ai[: self.n])
-    aj = property(lambda self: self._aj[: self.n])
-    shift = property(lambda self: self._shift[: self.n])
+    i = property(lambda self: self._i[self.start: self.start + self.n])
+    j = property(lambda self: self._j[self.start: self.start + self.n])
+    r = property(lambda self: self._r[self.start: self.start + self.n])
+    e = property(lambda self: self._e[self.start: self.start + self.n])
+    s = property(lambda self: self._s[self.start: self.start + self.n])
+    ai = property(lambda self: self._ai[self.start: self.start + self.n])
+    aj = property(lambda self: self._aj[self.start: self.start + self.n])
+    shift = property(lambda self: self._shift[self.start: self.start + self.n])
 
 
 @attrs.define(eq=False)

@@ -19,8 +19,8 @@ serial kernels, for any number of threads, for these reasons:
   whose pairs may share particles) is swept sequentially.
 * The law kernels (Ball-Melrose, DLVO) and the geometry pass are independent per
   pair and are split into equal pieces. The geometry pass compacts the active
-  pairs in two passes: the ranges are filtered concurrently (the first range in
-  place, the others into a scratch copy), then moved behind one another. It also
+  pairs without moving them (with two threads): the first thread fills its
+  active pairs backwards so that they end where the second thread's begin. It also
   returns the block offsets of the *active* list, which the block-parallel sweeps
   need (filtering keeps the order, so active pairs of one block stay contiguous).
 * Reductions (largest stiffness, number of limited pairs, smallest certified gap)
@@ -52,7 +52,7 @@ import warnings
 import numba as nb
 import numpy as np
 
-from ..geometry import active_pairs_kernel
+from ..geometry import active_pairs_kernel, active_pairs_tail_kernel
 from ..interactions.lubrication import ball_melrose_kernel
 from ..interactions.repulsion import dlvo_kernel
 from ..neighbours.base import max_displacement_sq
@@ -437,48 +437,73 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
                           tmp_i, tmp_j, tmp_r, tmp_e, tmp_s, tmp_ai, tmp_aj, tmp_shift,
                           out_offsets):
     """:func:`~lubdyn.geometry.active_pairs_kernel` on ``nt`` equal candidate ranges
-    at once, then compaction; returns the number of active pairs.
+    at once; returns ``(start, count)``: the active list is ``out_*[start:start +
+    count]``, in candidate order.
 
+    Threads work in pairs that meet: the even thread of a pair fills its active
+    pairs backwards so that they end where its candidate range ends
+    (:func:`~lubdyn.geometry.active_pairs_tail_kernel`), the odd thread forwards
+    from there, so the two results touch and nothing is moved. With two threads
+    the list is thus complete in place; further pairs of threads fill ``tmp_*``
+    (candidate capacity), copied behind the first pair's list afterwards.
     ``cand_offsets`` are the candidate block offsets (ending at ``n_cand``);
-    ``out_offsets`` (same length) receives those of the active list. ``tmp_*``
-    (candidate capacity) hold the filtered ranges of all threads but the first.
+    ``out_offsets`` (same length) receives those of the active list, relative to
+    ``start``.
     """
     ncol = cand_offsets.shape[0] - 1
     starts, ends, first = _geometry_pieces(cand_offsets, n_cand, nt)
     npc = starts.shape[0]
     kept = np.zeros(npc, np.int64)     # active pairs of each piece
-    before = np.zeros(npc, np.int64)   # active pairs before each piece, within its range
     total = np.zeros(nt, np.int64)
     for t in nb.prange(nt):
         lo = (n_cand * t) // nt
+        hi = (n_cand * (t + 1)) // nt
         run = 0
-        for q in range(first[t], first[t + 1]):
-            a = starts[q]
-            b = ends[q]
-            before[q] = run
-            if t == 0:
-                w = run  # the first range is compacted in place in the output
-                kept[q] = active_pairs_kernel(
-                    pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                    le_offset, le_dv, reach_factor, max_gap_factor, out_i[w:], out_j[w:],
-                    out_r[w:], out_e[w:], out_s[w:], out_ai[w:], out_aj[w:], out_shift[w:])
-            else:
+        if t % 2 == 0:  # pieces last to first, the list ending at hi
+            for q in range(first[t + 1] - 1, first[t] - 1, -1):
+                a = starts[q]
+                b = ends[q]
+                if t == 0:
+                    kept[q] = active_pairs_tail_kernel(
+                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
+                        le_offset, le_dv, reach_factor, max_gap_factor, hi - run, out_i,
+                        out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift)
+                else:
+                    kept[q] = active_pairs_tail_kernel(
+                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
+                        le_offset, le_dv, reach_factor, max_gap_factor, hi - run, tmp_i,
+                        tmp_j, tmp_r, tmp_e, tmp_s, tmp_ai, tmp_aj, tmp_shift)
+                run += kept[q]
+        else:  # pieces first to last, the list starting at lo
+            for q in range(first[t], first[t + 1]):
+                a = starts[q]
+                b = ends[q]
                 w = lo + run
-                kept[q] = active_pairs_kernel(
-                    pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                    le_offset, le_dv, reach_factor, max_gap_factor, tmp_i[w:], tmp_j[w:],
-                    tmp_r[w:], tmp_e[w:], tmp_s[w:], tmp_ai[w:], tmp_aj[w:], tmp_shift[w:])
-            run += kept[q]
+                if t == 1:
+                    kept[q] = active_pairs_kernel(
+                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
+                        le_offset, le_dv, reach_factor, max_gap_factor, out_i[w:], out_j[w:],
+                        out_r[w:], out_e[w:], out_s[w:], out_ai[w:], out_aj[w:],
+                        out_shift[w:])
+                else:
+                    kept[q] = active_pairs_kernel(
+                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
+                        le_offset, le_dv, reach_factor, max_gap_factor, tmp_i[w:], tmp_j[w:],
+                        tmp_r[w:], tmp_e[w:], tmp_s[w:], tmp_ai[w:], tmp_aj[w:],
+                        tmp_shift[w:])
+                run += kept[q]
         total[t] = run
-    # where each thread range goes in the output
+    # list position of each thread's first pair (relative to the list start)
     dest = np.zeros(nt + 1, np.int64)
     for t in range(nt):
         dest[t + 1] = dest[t] + total[t]
-    # move ranges 1.. behind one another, each copy split among the threads
-    for t in range(1, nt):
-        m = total[t]
-        src = (n_cand * t) // nt
-        dst = dest[t]
+    start = (n_cand // nt) - total[0]  # thread pair 0 meets at thread 1's range start
+    # thread pairs 1.. (in tmp) behind pair 0, each copy split among the threads
+    for p in range(1, (nt + 1) // 2):
+        meet = (n_cand * (2 * p + 1)) // nt
+        src = meet - total[2 * p]
+        m = dest[min(2 * p + 2, nt)] - dest[2 * p]
+        dst = start + dest[2 * p]
         for u in nb.prange(nt):
             a, b = _piece(0, m, u, nt)
             for k in range(a, b):
@@ -496,12 +521,14 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
     # (or is n_cand)
     ic = 0
     for t in range(nt):
+        run = dest[t]
         for q in range(first[t], first[t + 1]):
             while ic <= ncol and cand_offsets[ic] <= starts[q]:
                 if cand_offsets[ic] == starts[q]:
-                    out_offsets[ic] = dest[t] + before[q]
+                    out_offsets[ic] = run
                 ic += 1
+            run += kept[q]
     while ic <= ncol:
         out_offsets[ic] = dest[nt]
         ic += 1
-    return dest[nt]
+    return start, dest[nt]
