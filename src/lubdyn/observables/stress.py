@@ -21,6 +21,7 @@ and also reported with the input rate (``*_in`` columns).
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from .base import Observable, SampleContext, bulk_slab
@@ -41,9 +42,9 @@ def segment_fraction_in_slab(z_a, dz, lo, hi):
     return frac
 
 
-def irving_kirkwood(positions, velocities, masses, pair_i, pair_j, r, e, pair_force, lo, hi,
-                    area, shear_rate, z_centre, periodic_z):
-    """Full 3x3 Irving-Kirkwood stress tensor of the slab [force/length^2]."""
+def irving_kirkwood_reference(positions, velocities, masses, pair_i, pair_j, r, e,
+                              pair_force, lo, hi, area, shear_rate, z_centre, periodic_z):
+    """Pure-NumPy reference of :func:`irving_kirkwood` (for tests)."""
     vol = area * (hi - lo)
     z = positions[:, 2]
     inside = np.ones(len(z), bool) if periodic_z else (z >= lo) & (z <= hi)
@@ -59,6 +60,74 @@ def irving_kirkwood(positions, velocities, masses, pair_i, pair_j, r, e, pair_fo
             w = segment_fraction_in_slab(z[pair_i], rvec[:, 2], lo, hi)
         vir = np.einsum("k,ki,kj->ij", w, rvec, pair_force)
     return -(kin + vir) / vol
+
+
+@nb.njit(cache=True)
+def _ik_sums(positions, velocities, masses, pair_i, r, e, pair_force, n_pairs, lo, hi,
+             shear_rate, z_centre, periodic_z, out):
+    """Add the kinetic and virial sums of the slab to ``out`` (3x3)."""
+    for a in range(positions.shape[0]):
+        z = positions[a, 2]
+        if not periodic_z and (z < lo or z > hi):
+            continue
+        m = masses[a]
+        v0 = velocities[a, 0] - shear_rate * (z - z_centre)
+        v1 = velocities[a, 1]
+        v2 = velocities[a, 2]
+        out[0, 0] += m * v0 * v0
+        out[0, 1] += m * v0 * v1
+        out[0, 2] += m * v0 * v2
+        out[1, 1] += m * v1 * v1
+        out[1, 2] += m * v1 * v2
+        out[2, 2] += m * v2 * v2
+    out[1, 0] = out[0, 1]
+    out[2, 0] = out[0, 2]
+    out[2, 1] = out[1, 2]
+    for k in range(n_pairs):
+        rx = r[k] * e[k, 0]
+        ry = r[k] * e[k, 1]
+        rz = r[k] * e[k, 2]
+        if periodic_z:
+            w = 1.0
+        else:  # the fraction of the segment from z_a - rz to z_a inside [lo, hi]
+            za = positions[pair_i[k], 2]
+            zb = za - rz
+            top = max(za, zb)
+            bot = min(za, zb)
+            if top > bot:
+                w = max(min(top, hi) - max(bot, lo), 0.0) / (top - bot)
+            else:
+                w = 1.0 if lo <= za <= hi else 0.0
+            if w == 0.0:
+                continue
+        fx = pair_force[k, 0]
+        fy = pair_force[k, 1]
+        fz = pair_force[k, 2]
+        out[0, 0] += w * rx * fx
+        out[0, 1] += w * rx * fy
+        out[0, 2] += w * rx * fz
+        out[1, 0] += w * ry * fx
+        out[1, 1] += w * ry * fy
+        out[1, 2] += w * ry * fz
+        out[2, 0] += w * rz * fx
+        out[2, 1] += w * rz * fy
+        out[2, 2] += w * rz * fz
+
+
+def irving_kirkwood(positions, velocities, masses, pair_i, pair_j, r, e, pair_force, lo, hi,
+                    area, shear_rate, z_centre, periodic_z):
+    """Full 3x3 Irving-Kirkwood stress tensor of the slab [force/length^2].
+
+    ``pair_i, pair_j, r, e`` are the pairs (as :class:`~lubdyn.geometry.PairGeometry`)
+    and ``pair_force`` the force on i from j, one row per pair (None: no virial).
+    One compiled pass over the particles and one over the pairs.
+    """
+    out = np.zeros((3, 3))
+    n = len(pair_i) if pair_force is not None else 0
+    pf = pair_force if pair_force is not None else np.zeros((1, 3))
+    _ik_sums(positions, velocities, masses, np.asarray(pair_i), r, e, pf, n, float(lo),
+             float(hi), float(shear_rate), float(z_centre), bool(periodic_z), out)
+    return -out / (area * (hi - lo))
 
 
 class IrvingKirkwoodStress(Observable):
