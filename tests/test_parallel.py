@@ -274,3 +274,24 @@ def test_motion_kernels_in_pieces_identical(pieces):
         for x, y in zip(*out, strict=True):
             assert np.array_equal(x, y, equal_nan=True)
         assert np.isnan(out[0][3]).all() == nan and np.isnan(out[1][3]).all() == nan
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_numpy_runs_on_one_blas_thread_during_a_run(threads):
+    """OpenBLAS threads would contend with numba's spinning workers (and take a
+    core a single-thread run does not own); the limit holds only inside run()."""
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+
+    def blas_threads():
+        return [p["num_threads"] for p in threadpoolctl.threadpool_info()
+                if p["user_api"] == "blas"]
+
+    before = blas_threads()
+    if not before:
+        pytest.skip("NumPy reports no BLAS thread pool here")
+    seen = []
+    sim = build_simulation(load_scene(_scene({"type": "semi_implicit", "dt": 1e-3})),
+                           threads=threads)
+    sim.run(steps=3, callbacks=[lambda s: seen.append(blas_threads())])
+    assert seen and all(all(n == 1 for n in ns) for ns in seen)
+    assert set(blas_threads()) == set(before)  # restored (scipy may load its own)

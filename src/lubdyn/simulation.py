@@ -253,6 +253,8 @@ class Simulation:
         else:
             raise ValueError("give steps, strain or until_step")
         cbs = [(getattr(cb, "every", 1) or 1, cb) for cb in callbacks]
+        from threadpoolctl import threadpool_limits
+
         if self.model.threads > 1:
             # numba's thread count is process-wide: another simulation may have changed it
             from .integrators.parallel_kernels import configure_threads
@@ -261,6 +263,11 @@ class Simulation:
         t0 = _time.perf_counter()
         c0 = _time.process_time()
         start_step = st.step
+        # NumPy calls in observables and callbacks run on one BLAS thread: OpenBLAS's
+        # own threads would contend with numba's (idle workers spin between parallel
+        # regions), which made a dot product of 30,000 numbers take 10 ms instead of
+        # 0.05 ms; a single-thread run should not take a second core either
+        blas = threadpool_limits(limits=1, user_api="blas")
         try:
             while st.step < target:
                 nxt = st.step + 1
@@ -278,6 +285,7 @@ class Simulation:
                     if st.step % every == 0:
                         cb(self)
         finally:
+            blas.restore_original_limits()
             self.wall_time += _time.perf_counter() - t0
             self.cpu_time += _time.process_time() - c0
             self.steps_run += st.step - start_step
