@@ -62,6 +62,20 @@ def irving_kirkwood_reference(positions, velocities, masses, pair_i, pair_j, r, 
     return -(kin + vir) / vol
 
 
+@nb.njit(cache=True, inline="always")
+def _add_outer(out, c, ax, ay, az, bx, by, bz):
+    """``out += c a b^T`` for 3-vectors a, b."""
+    out[0, 0] += c * ax * bx
+    out[0, 1] += c * ax * by
+    out[0, 2] += c * ax * bz
+    out[1, 0] += c * ay * bx
+    out[1, 1] += c * ay * by
+    out[1, 2] += c * ay * bz
+    out[2, 0] += c * az * bx
+    out[2, 1] += c * az * by
+    out[2, 2] += c * az * bz
+
+
 @nb.njit(cache=True)
 def _ik_sums(positions, velocities, masses, pair_i, r, e, pair_force, n_pairs, lo, hi,
              shear_rate, z_centre, periodic_z, out):
@@ -74,15 +88,7 @@ def _ik_sums(positions, velocities, masses, pair_i, r, e, pair_force, n_pairs, l
         v0 = velocities[a, 0] - shear_rate * (z - z_centre)
         v1 = velocities[a, 1]
         v2 = velocities[a, 2]
-        out[0, 0] += m * v0 * v0
-        out[0, 1] += m * v0 * v1
-        out[0, 2] += m * v0 * v2
-        out[1, 1] += m * v1 * v1
-        out[1, 2] += m * v1 * v2
-        out[2, 2] += m * v2 * v2
-    out[1, 0] = out[0, 1]
-    out[2, 0] = out[0, 2]
-    out[2, 1] = out[1, 2]
+        _add_outer(out, m, v0, v1, v2, v0, v1, v2)
     for k in range(n_pairs):
         rx = r[k] * e[k, 0]
         ry = r[k] * e[k, 1]
@@ -100,18 +106,7 @@ def _ik_sums(positions, velocities, masses, pair_i, r, e, pair_force, n_pairs, l
                 w = 1.0 if lo <= za <= hi else 0.0
             if w == 0.0:
                 continue
-        fx = pair_force[k, 0]
-        fy = pair_force[k, 1]
-        fz = pair_force[k, 2]
-        out[0, 0] += w * rx * fx
-        out[0, 1] += w * rx * fy
-        out[0, 2] += w * rx * fz
-        out[1, 0] += w * ry * fx
-        out[1, 1] += w * ry * fy
-        out[1, 2] += w * ry * fz
-        out[2, 0] += w * rz * fx
-        out[2, 1] += w * rz * fy
-        out[2, 2] += w * rz * fz
+        _add_outer(out, w, rx, ry, rz, pair_force[k, 0], pair_force[k, 1], pair_force[k, 2])
 
 
 def irving_kirkwood(positions, velocities, masses, pair_i, pair_j, r, e, pair_force, lo, hi,
