@@ -12,8 +12,10 @@ from hypothesis import strategies as st
 from lubdyn.box import Box
 from lubdyn.errors import SceneError
 from lubdyn.packing import (
+    closest_pair,
     generate_packing,
     min_surface_gap,
+    min_surface_gap_reference,
     min_wall_gap,
     random_velocities_linear_profile,
 )
@@ -125,7 +127,9 @@ def test_gap_checks_against_brute_force():
             d = pos[j] - pos[i]
             d -= box.array * np.rint(d / box.array)
             best = min(best, np.linalg.norm(d) - radii[i] - radii[j])
-    assert min_surface_gap(pos, radii, box, chunk=7) == pytest.approx(best, abs=1e-12)
+    assert min_surface_gap_reference(pos, radii, box, chunk=7) == pytest.approx(best,
+                                                                                abs=1e-12)
+    assert min_surface_gap(pos, radii, box) == pytest.approx(best, abs=1e-12)
     walled = Box(box.lengths)
     z = pos[:, 2]
     assert min_wall_gap(pos, radii, walled) == pytest.approx(
@@ -217,3 +221,33 @@ def test_generated_particles_are_numbered_slab_by_slab():
     scene["particles"] = {"n": 60, "radius": radii.tolist(), "seed": 1}
     st = build_simulation(scene).state
     assert np.array_equal(st.radii, radii)
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 80), periodic_z=st.booleans(),
+       edge=st.floats(2.0, 20.0), spread=st.floats(0.0, 1.0), dup=st.booleans())
+def test_closest_pair_matches_the_exhaustive_check(seed, n, periodic_z, edge, spread, dup):
+    """k-d tree search against all pairs: small boxes (radii up to a quarter of the
+    edge), polydisperse radii, overlaps and coincident centres."""
+    rng = np.random.default_rng(seed)
+    box = Box((edge, 1.3 * edge, 0.8 * edge), periodic_z=periodic_z)
+    pos = rng.uniform(0, 1, (n, 3)) * box.array
+    if dup:
+        pos[-1] = pos[0]
+    radii = 0.05 * edge * (1.0 + 4.0 * spread * rng.uniform(0, 1, n))
+    i, j, g = closest_pair(pos, radii, box)
+    ref = min_surface_gap_reference(pos, radii, box)
+    assert g == pytest.approx(ref, abs=1e-12 * edge)
+    assert 0 <= i < j < n
+    d = pos[j] - pos[i]
+    for k, per in enumerate(box.periodic):
+        if per:
+            d[k] -= box.array[k] * np.rint(d[k] / box.array[k])
+    assert np.linalg.norm(d) - radii[i] - radii[j] == pytest.approx(g, abs=1e-12 * edge)
+
+
+def test_closest_pair_of_a_large_packing_is_fast_and_exact():
+    box = Box((40.0, 40.0, 20.0))
+    pos = generate_packing(box, phi=0.40, seed=3)
+    i, j, g = closest_pair(pos, 1.0, box)
+    assert g == pytest.approx(min_surface_gap_reference(pos, 1.0, box), abs=1e-12)

@@ -40,6 +40,7 @@ from .errors import SceneError
 __all__ = [
     "PHI_MAX",
     "generate_packing",
+    "closest_pair",
     "min_surface_gap",
     "min_wall_gap",
     "random_velocities_linear_profile",
@@ -231,25 +232,88 @@ def _pair_blocks(pos: np.ndarray, a: np.ndarray, box: Box, chunk: int):
         yield dist, asum
 
 
-def min_surface_gap(positions, radii, box: Box, chunk: int = 256) -> float:
+def closest_pair(positions, radii, box: Box) -> tuple[int, int, float]:
+    """The pair with the smallest surface gap ``|r_i - r_j| - a_i - a_j``.
+
+    Exact, in O(N log N) with a k-d tree (:class:`scipy.spatial.KDTree`): each
+    particle's nearest centre gives an upper bound ``g0`` of the smallest gap, and
+    only pairs closer than ``g0 + 2 max(a)`` can beat it. Distances use the minimum
+    image in x and y, and in z when ``box.periodic_z``.
+
+    Returns
+    -------
+    (i, j, gap) with i < j; ``(-1, -1, inf)`` when N < 2.
+    """
+    from scipy.spatial import KDTree
+
+    pos = np.asarray(positions, dtype=np.float64)
+    n = pos.shape[0]
+    a = np.broadcast_to(np.asarray(radii, dtype=np.float64), (n,))
+    if n < 2:
+        return -1, -1, math.inf
+    lengths = box.array
+    periodic = box.periodic
+    data = pos.copy()
+    lo = data.min(axis=0)
+    span = data.max(axis=0) - lo
+    extent = np.where(periodic, lengths, span)
+    # a free direction gets a period no pair distance of interest comes near
+    # (the tree's periodic box is documented; a free direction is not)
+    free_size = 2.0 * (float(np.linalg.norm(extent)) + 4.0 * float(a.max())) + 1.0
+    size = np.empty(3)
+    for k in range(3):
+        if periodic[k]:
+            data[:, k] = np.mod(data[:, k], lengths[k])
+            data[data[:, k] >= lengths[k], k] = 0.0
+            size[k] = lengths[k]
+        else:
+            data[:, k] -= lo[k]
+            size[k] = span[k] + free_size
+    tree = KDTree(data, boxsize=size)
+    _, nn = tree.query(data, k=2)
+    idx = np.arange(n)
+    # with coincident centres the point itself may come second
+    cand = np.column_stack([idx, np.where(nn[:, 1] == idx, nn[:, 0], nn[:, 1])])
+    bound = float(_gaps(pos, a, cand, lengths, periodic).min())
+    near = tree.query_pairs(bound + 2.0 * float(a.max()) + 1e-9 * (1.0 + abs(bound)),
+                            output_type="ndarray")
+    if len(near):
+        cand = np.concatenate([cand, near])
+    g = _gaps(pos, a, cand, lengths, periodic)
+    k = int(np.argmin(g))
+    i, j = sorted((int(cand[k, 0]), int(cand[k, 1])))
+    return i, j, float(g[k])
+
+
+def _gaps(pos, a, pairs, lengths, periodic) -> np.ndarray:
+    d = pos[pairs[:, 1]] - pos[pairs[:, 0]]
+    _min_image(d, lengths, periodic)
+    return np.sqrt(np.einsum("ij,ij->i", d, d)) - a[pairs[:, 0]] - a[pairs[:, 1]]
+
+
+def min_surface_gap(positions, radii, box: Box) -> float:
     """Smallest surface gap ``|r_i - r_j| - a_i - a_j`` over all pairs [length].
 
     Distances use the minimum image in x and y, and in z when ``box.periodic_z``.
-    Exhaustive O(N^2) check, vectorised in row chunks (fine for N up to ~10^4).
+    O(N log N) (see :func:`closest_pair`).
 
     Parameters
     ----------
     positions : (N, 3) array_like [length]
     radii : float or (N,) array_like [length]
     box : Box
-    chunk : int
-        Rows processed at once (memory ~ ``chunk * N * 24`` bytes).
 
     Returns
     -------
     float
         The minimum gap (negative for overlaps); ``inf`` when N < 2.
     """
+    return closest_pair(positions, radii, box)[2]
+
+
+def min_surface_gap_reference(positions, radii, box: Box, chunk: int = 256) -> float:
+    """Exhaustive O(N^2) version of :func:`min_surface_gap`, vectorised in row
+    chunks (memory ~ ``chunk * N * 24`` bytes); for tests."""
     pos = np.asarray(positions, dtype=np.float64)
     n = pos.shape[0]
     a = np.broadcast_to(np.asarray(radii, dtype=np.float64), (n,))

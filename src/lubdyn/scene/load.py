@@ -31,7 +31,7 @@ from ..box import Box
 from ..builtins import REGISTRIES
 from ..errors import RegistryError, SceneError
 from ..interactions.base import WALL_FORCE, WALL_RESISTANCE, Interaction
-from ..packing import PHI_MAX, min_surface_gap
+from ..packing import PHI_MAX, closest_pair
 from ..units import to_reduced, ureg
 from . import schema as S
 
@@ -369,27 +369,10 @@ def _check_positions(pos: np.ndarray, radii: np.ndarray, box: Box, field: str) -
                 raise SceneError(field, f"particle {p} at z = {x[p]:g} (radius {radii[p]:g}) "
                                  f"crosses a wall (walls at z = 0 and z = {lengths[2]:g}).",
                                  "move it inside, at least one radius from each wall.")
-    gap = min_surface_gap(pos, radii, box)
-    if gap <= 0:
-        i, j, g = _worst_pair(pos, radii, box)
+    i, j, g = closest_pair(pos, radii, box)
+    if g <= 0:
         raise SceneError(field, f"particles {i} and {j} overlap (surface gap {g:.4g}).",
                          "separate them (surface gaps must be positive; 0.01 is usual).")
-
-
-def _worst_pair(pos, radii, box):
-    n = pos.shape[0]
-    best = (0, 1, math.inf)
-    lengths = box.array
-    for i in range(n - 1):
-        d = pos[i + 1:] - pos[i]
-        for k in range(3):
-            if box.periodic[k]:
-                d[:, k] -= lengths[k] * np.rint(d[:, k] / lengths[k])
-        g = np.sqrt(np.einsum("ij,ij->i", d, d)) - radii[i] - radii[i + 1:]
-        m = int(np.argmin(g))
-        if g[m] < best[2]:
-            best = (i, i + 1 + m, float(g[m]))
-    return best
 
 
 # ---------------------------------------------------------------------------- components
