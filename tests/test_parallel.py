@@ -295,3 +295,44 @@ def test_numpy_runs_on_one_blas_thread_during_a_run(threads):
     sim.run(steps=3, callbacks=[lambda s: seen.append(blas_threads())])
     assert seen and all(all(n == 1 for n in ns) for ns in seen)
     assert set(blas_threads()) == set(before)  # restored (scipy may load its own)
+
+
+def test_only_callbacks_that_read_gaps_cost_an_exact_gap_pass(monkeypatch):
+    """A callback that declares ``reads_gaps = False`` adds no gap pass; one that
+    reads them (the default, and any plain function) gets exact gaps on the steps
+    it fires, and sees them positive."""
+    from lubdyn.simulation import Callback
+
+    sim = build_simulation(load_scene(_scene({"type": "semi_implicit", "dt": 1e-3})))
+    sim.setup()  # observables are sampled every 10 steps (they read the gaps too)
+    calls = []
+    real = sim.model.gaps_now
+
+    def counted(state):
+        calls.append(state.step)
+        return real(state)
+
+    monkeypatch.setattr(sim.model, "gaps_now", counted)
+
+    class Quiet(Callback):
+        every = 1
+        reads_gaps = False
+
+        def __call__(self, s):
+            pass
+
+    class Reader(Callback):
+        every = 4
+
+        def __init__(self):
+            self.seen = []
+
+        def __call__(self, s):
+            self.seen.append(s.model.min_gaps())
+
+    sim.run(steps=12, callbacks=[Quiet()])
+    assert calls == [10]  # the sample; the integrator certified the other steps' gaps
+    reader = Reader()
+    sim.run(steps=12, callbacks=[Quiet(), reader])
+    assert calls == [10, 16, 20, 24]
+    assert all(g > 0 and w > 0 for (g, _), (w, _) in reader.seen)

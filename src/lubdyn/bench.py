@@ -256,6 +256,7 @@ class _Tally:
     """Callback summing the retained sweep count of every step."""
 
     every = 1
+    reads_gaps = False
 
     def __init__(self):
         self.steps = 0

@@ -179,6 +179,8 @@ def _restore_neighbour_list(sim, arrays: dict, meta: dict) -> None:
 class _Progress(Callback):
     """tqdm bar on stderr, updated about every 1 % of the run."""
 
+    reads_gaps = False
+
     def __init__(self, start: int, target: int, enabled: bool, name: str):
         self.every = max(1, (target - start) // 100)
         self.bar = None
@@ -207,6 +209,8 @@ class _Progress(Callback):
 
 
 class _Trajectory(Callback):
+    reads_gaps = False
+
     def __init__(self, path: Path, every: int, sim, append: bool):
         self.every = every
         self.writer = TrajectoryWriter(path, sim.state.box, sim.state.radii,
@@ -222,6 +226,8 @@ class _Trajectory(Callback):
 
 
 class _Checkpoint(Callback):
+    reads_gaps = False
+
     def __init__(self, run: _Run, every: int):
         self.run = run
         self.every = every
@@ -235,6 +241,7 @@ class _Interrupt(Callback):
     Ctrl-C interrupts at once."""
 
     every = 1
+    reads_gaps = False
 
     def __init__(self):
         self.requested = False

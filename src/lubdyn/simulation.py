@@ -74,9 +74,17 @@ class SampleBuffer:
 
 class Callback:
     """Something done every ``every`` steps: ``__call__(sim)``; ``close(sim)`` at
-    the end (also after an error)."""
+    the end (also after an error).
+
+    ``reads_gaps``: whether the callback reads ``sim.model.min_gaps()``. On the
+    steps it fires, the run then computes the smallest gaps exactly at the new
+    positions (one more pass over the pairs). A callback that does not read them
+    sets it to False and costs nothing extra; plain functions count as reading
+    them.
+    """
 
     every = 1
+    reads_gaps = True
 
     def __call__(self, sim: Simulation) -> None:  # pragma: no cover - interface
         pass
@@ -253,6 +261,7 @@ class Simulation:
         else:
             raise ValueError("give steps, strain or until_step")
         cbs = [(getattr(cb, "every", 1) or 1, cb) for cb in callbacks]
+        gap_readers = [every for every, cb in cbs if getattr(cb, "reads_gaps", True)]
         from threadpoolctl import threadpool_limits
 
         if self.model.threads > 1:
@@ -276,7 +285,7 @@ class Simulation:
                 info = self.integrator.step(st, self.model, want_pair_forces=want)
                 self.last_info = info
                 self.sweeps_spent += info.sweeps_spent
-                self._check(info, exact=bool(due or cbs))
+                self._check(info, exact=bool(due) or any(nxt % e == 0 for e in gap_readers))
                 if due:
                     self._sample(info, due)
                 if self.snapshot_every and st.step % self.snapshot_every == 0:
