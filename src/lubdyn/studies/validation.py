@@ -289,10 +289,12 @@ def docs_page(out_dir, path) -> str:
              "bulk shear rate); the plots add the solvent's 1 to compare with the "
              "relative viscosity of experiments and correlations.", ""]
     if len(df):
-        d = df[df["status"] == "completed"].sort_values(["group", "rc", "box", "dt", "phi"])
-        lines += ["| group | phi | rc | box | dt | N | eta_r | N1 | N2 | eta_r (input rate) | "
-                  "eta_r wall | gdot_eff/gdot_in | neighbours | s/strain |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        d = df[df["status"] == "completed"].sort_values(["group", "rc", "box", "dt",
+                                                         "tolerance", "phi"])
+        lines += ["| group | phi | rc | box | dt | tolerance | N | eta_r | N1 | N2 | "
+                  "eta_r (input rate) | eta_r wall | gdot_eff/gdot_in | neighbours | "
+                  "s/strain |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         def pm(r, q):
             v = getattr(r, q, math.nan)
             e = getattr(r, q + "_err", math.nan)
@@ -302,7 +304,7 @@ def docs_page(out_dir, path) -> str:
             ratio = 1 - getattr(r, "slip", math.nan)
             sps = (r.wall_time_s / r.strain_done) if getattr(r, "strain_done", 0) else math.nan
             lines.append(f"| {r.group} | {r.phi:.2f} | {r.rc:g} | {r.box:g} | {r.dt:g} | "
-                         f"{int(r.N)} | "
+                         f"{r.tolerance:g} | {int(r.N)} | "
                          f"{pm(r, 'eta_r')} | {pm(r, 'N1')} | {pm(r, 'N2')} | "
                          f"{getattr(r, 'eta_r_in', math.nan):.4g} | "
                          f"{getattr(r, 'eta_r_wall', math.nan):.4g} | {ratio:.3f} | "
