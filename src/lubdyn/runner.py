@@ -434,6 +434,11 @@ class _Run:
             "cpu_time_s": self.cpu_before + sim.cpu_time,
             "ms_per_step": sim.ms_per_step,
             "sweeps_per_step": (sim.sweeps_spent / st.step) if st.step else math.nan,
+            # iterated semi-implicit step: Gauss-Seidel iterations per step (this process)
+            "gs_iterations_per_step": (sim.integrator.iterations_done / sim.steps_run
+                                       if sim.steps_run and
+                                       hasattr(sim.integrator, "iterations_done")
+                                       else None),
             "steady": steady,
             "steady_window": window,
             "started": self.started,

@@ -245,15 +245,28 @@ def make_figures(df: pd.DataFrame, out: Path) -> None:
     plt.close(fig)
 
     tol = df[(df["rc"] == 3.0) & (df["box"] == df["box"].max())]
+    tol = tol[tol["dt"] == tol.loc[tol["group"] == "tolerance", "dt"].max()] \
+        if (tol["group"] == "tolerance").any() else tol
     if tol["tolerance"].nunique() > 1:
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+        ref = tol[tol["tolerance"] == 1e-3].set_index("phi")
         for t, g in tol.groupby("tolerance"):
             g = g.sort_values("phi")
             axes[0].errorbar(g["phi"], g["eta_r"], yerr=g.get("eta_r_err"), marker="o",
                              label=f"tol {t:g}")
-            axes[1].plot(g["phi"], g["sweeps_per_step"], "o-", label=f"tol {t:g}")
+            if t == 1e-3:
+                continue
+            g = g[g["phi"].isin(ref.index)]
+            r = ref.loc[g["phi"]]
+            rel = 100 * (g["eta_r"].to_numpy() / r["eta_r"].to_numpy() - 1)
+            err = 100 * np.hypot(g["eta_r_err"].to_numpy(), r["eta_r_err"].to_numpy()) \
+                / r["eta_r"].to_numpy()
+            shift = 0.004 if t > 1e-3 else -0.004  # side by side, not on top
+            axes[1].errorbar(g["phi"] + shift, rel, yerr=err, marker="o", capsize=3,
+                             ls="none", label=f"tol {t:g}")
+        axes[1].axhline(0.0, color="0.5", lw=0.8)
         axes[0].set_ylabel("eta_r (particle)")
-        axes[1].set_ylabel("sweeps per step")
+        axes[1].set_ylabel("eta_r against tolerance 1e-3 [%]")
         for ax in axes:
             ax.set_xlabel("phi")
             ax.legend(fontsize=7)
@@ -319,7 +332,9 @@ def docs_page(out_dir, path) -> str:
                      ("neighbours_slip_wall.png", "mean number of interacting neighbours, "
                       "effective over input shear rate (wall slip), and the wall-stress "
                       "against the bulk-stress viscosity"),
-                     ("tolerance.png", "sensitivity to the sweep tolerance")):
+                     ("tolerance.png", "sensitivity to the iteration tolerance: eta_r, and its "
+                      "change against tolerance 1e-3 with combined standard errors "
+                      "(strain-10 runs; iterations per step in the table below)")):
         if (out / fig).exists():
             lines += ["", f"![{cap}]({rel}/{fig})", "", f"*{cap}.*"]
     atomic_write_text(path, "\n".join(lines) + "\n")
