@@ -274,8 +274,9 @@ class Simulation:
         start_step = st.step
         # NumPy calls in observables and callbacks run on one BLAS thread: OpenBLAS's
         # own threads would contend with numba's (idle workers spin between parallel
-        # regions), which made a dot product of 30,000 numbers take 10 ms instead of
-        # 0.05 ms; a single-thread run should not take a second core either
+        # regions), which made the effective-shear-rate fit at N = 30,000 take 10 ms
+        # per sample instead of 0.4 ms; a single-thread run should not take a second
+        # core either
         blas = threadpool_limits(limits=1, user_api="blas")
         try:
             while st.step < target:
