@@ -458,39 +458,34 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
     for t in nb.prange(nt):
         lo = (n_cand * t) // nt
         hi = (n_cand * (t + 1)) // nt
+        # thread pair 0 writes the final list; later pairs write the scratch
+        oi = out_i if t < 2 else tmp_i
+        oj = out_j if t < 2 else tmp_j
+        orr = out_r if t < 2 else tmp_r
+        oe = out_e if t < 2 else tmp_e
+        os_ = out_s if t < 2 else tmp_s
+        oai = out_ai if t < 2 else tmp_ai
+        oaj = out_aj if t < 2 else tmp_aj
+        osh = out_shift if t < 2 else tmp_shift
         run = 0
         if t % 2 == 0:  # pieces last to first, the list ending at hi
             for q in range(first[t + 1] - 1, first[t] - 1, -1):
                 a = starts[q]
                 b = ends[q]
-                if t == 0:
-                    kept[q] = active_pairs_tail_kernel(
-                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                        le_offset, le_dv, reach_factor, max_gap_factor, hi - run, out_i,
-                        out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift)
-                else:
-                    kept[q] = active_pairs_tail_kernel(
-                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                        le_offset, le_dv, reach_factor, max_gap_factor, hi - run, tmp_i,
-                        tmp_j, tmp_r, tmp_e, tmp_s, tmp_ai, tmp_aj, tmp_shift)
+                kept[q] = active_pairs_tail_kernel(
+                    pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
+                    le_offset, le_dv, reach_factor, max_gap_factor, hi - run, oi, oj, orr,
+                    oe, os_, oai, oaj, osh)
                 run += kept[q]
         else:  # pieces first to last, the list starting at lo
             for q in range(first[t], first[t + 1]):
                 a = starts[q]
                 b = ends[q]
                 w = lo + run
-                if t == 1:
-                    kept[q] = active_pairs_kernel(
-                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                        le_offset, le_dv, reach_factor, max_gap_factor, out_i[w:], out_j[w:],
-                        out_r[w:], out_e[w:], out_s[w:], out_ai[w:], out_aj[w:],
-                        out_shift[w:])
-                else:
-                    kept[q] = active_pairs_kernel(
-                        pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                        le_offset, le_dv, reach_factor, max_gap_factor, tmp_i[w:], tmp_j[w:],
-                        tmp_r[w:], tmp_e[w:], tmp_s[w:], tmp_ai[w:], tmp_aj[w:],
-                        tmp_shift[w:])
+                kept[q] = active_pairs_kernel(
+                    pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
+                    le_offset, le_dv, reach_factor, max_gap_factor, oi[w:], oj[w:],
+                    orr[w:], oe[w:], os_[w:], oai[w:], oaj[w:], osh[w:])
                 run += kept[q]
         total[t] = run
     # list position of each thread's first pair (relative to the list start)
