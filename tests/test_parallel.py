@@ -104,7 +104,7 @@ def test_momentum_conserved_with_threads():
 
 @pytest.mark.parametrize("domain_width", [None, 0.9])
 def test_active_block_offsets_match_filtered_candidates(domain_width):
-    from lubdyn.integrators.parallel_kernels import active_pairs_parallel
+    from lubdyn.kernels.geometry import active_pairs_parallel
 
     d = _scene({"type": "semi_implicit", "dt": 1e-3})
     sim = build_simulation(load_scene(d), threads=2)
@@ -172,9 +172,8 @@ def test_threads_from_scene_and_validation():
 def test_sweep_kernels_with_overflow_block_identical():
     """A star of 300 pairs around particle 0 needs more than 256 colours: single-pair
     colours plus an overflow block whose pairs share a particle (swept in order)."""
-    from lubdyn.integrators import pair_algebra as pa
-    from lubdyn.integrators import parallel_kernels as pk
-    from lubdyn.neighbours.base import colour_pairs
+    from lubdyn.kernels import forces, gap_limit, pair_pass
+    from lubdyn.kernels.neighbours import colour_pairs
 
     rng = np.random.default_rng(5)
     npart = 301
@@ -213,24 +212,25 @@ def test_sweep_kernels_with_overflow_block_identical():
                 trans = (pi, pj, e, shift, sq, sh, f, kst, 1e-3, 1e-3, vt, inv_m, accumulate,
                          imp_t, gap, 0.5e3, iterate, store_t)
                 if par:
-                    pk.sweep_pairs_rot_parallel(3, offsets, 0, 1, *rot[1:], *tail)
-                    pk.sweep_pairs_trans_parallel(3, offsets, 0, 1, *trans)
+                    pair_pass.pass_pairs_rot_parallel(3, offsets, 0, 1, *rot[1:], *tail)
+                    pair_pass.pass_pairs_trans_parallel(3, offsets, 0, 1, *trans)
                 else:
-                    pa.sweep_pairs_rot(*rot, *tail)
-                    pa.sweep_pairs_trans(n, *trans)
+                    pair_pass.pass_pairs_rot(*rot, *tail)
+                    pair_pass.pass_pairs_trans(n, *trans)
             bound = np.full(1, np.inf)
-            c = (pk.project_gap_limits_parallel(3, offsets, 0, 1, pi, pj, e, shift, gap, v, inv_m,
-                                                 10.0, accumulate, imp, 1e-3, bound) if par else
-                 pa.project_gap_limits(n, pi, pj, e, shift, gap, v, inv_m, 10.0, accumulate,
+            c = (gap_limit.project_gap_limits_parallel(3, offsets, 0, 1, pi, pj, e, shift, gap, v,
+                                                       inv_m, 10.0, accumulate, imp, 1e-3,
+                                                       bound) if par else
+                 gap_limit.project_gap_limits(n, pi, pj, e, shift, gap, v, inv_m, 10.0, accumulate,
                                        imp, 1e-3, bound))
             force, torque = np.zeros((npart, 3)), np.zeros((npart, 3))
             pf = np.zeros((n, 3))
             if par:
-                pk.explicit_pair_forces_parallel(3, offsets, 0, 1, pi, pj, e, r, ai, aj, shift, sq,
-                                                 sh, pu, tw, f, v, w, True, force, torque,
-                                                 True, pf)
+                forces.explicit_pair_forces_parallel(3, offsets, 0, 1, pi, pj, e, r, ai, aj, shift,
+                                                     sq, sh, pu, tw, f, v, w, True, force,
+                                                     torque, True, pf)
             else:
-                pa.explicit_pair_forces(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, v,
+                forces.explicit_pair_forces(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, v,
                                         w, True, force, torque, True, pf)
             out.append((v, w, imp, store, vt, imp_t, store_t, c, bound, force, torque, pf))
         for x, y in zip(*out, strict=True):

@@ -4,135 +4,24 @@ The neighbour finder supplies candidate pairs (within the list radius); the kern
 here keep those within the interaction reach and compute, for each active pair in
 a fixed order (the order of the candidate list), the centre distance ``r``, the unit
 vector ``e = (r_i - r_j)/r`` (minimum image, Lees-Edwards aware) and the surface gap
-``s = r - a_i - a_j``. All arrays are float64 in reduced units.
+``s = r - a_i - a_j``. All arrays are float64 in reduced units. The numba kernels
+are in :mod:`lubdyn.kernels.geometry` (re-exported here under their old names);
+this module holds the classes laws receive.
 """
 
 from __future__ import annotations
 
 import attrs
-import numba as nb
 import numpy as np
 
-
-@nb.njit(cache=True, inline="always")
-def minimum_image(dx, dy, dz, lx, ly, lz, periodic_z, le_offset):
-    """Minimum-image separation; z periodic with Lees-Edwards offset if asked.
-
-    Inputs are differences of wrapped positions (``|d| < L``), so one conditional shift
-    per direction suffices, except after a Lees-Edwards shift in x.
-    """
-    if periodic_z:
-        kz = np.floor(dz / lz + 0.5)
-        dz -= kz * lz
-        dx -= kz * le_offset
-        dx -= lx * np.floor(dx / lx + 0.5)
-    elif dx > 0.5 * lx:
-        dx -= lx
-    elif dx < -0.5 * lx:
-        dx += lx
-    if dy > 0.5 * ly:
-        dy -= ly
-    elif dy < -0.5 * ly:
-        dy += ly
-    return dx, dy, dz
-
-
-@nb.njit(cache=True, inline="always")
-def _store_if_active(k, w, pos, radii, cand_i, cand_j, lx, ly, lz, periodic_z, le_offset,
-                     le_dv, reach_factor, max_gap_factor, out_i, out_j, out_r, out_e, out_s,
-                     out_ai, out_aj, out_shift):
-    """Test candidate ``k``; if it is active, write it at output slot ``w`` and
-    return True (the one place where a pair's geometry is computed)."""
-    i = cand_i[k]
-    j = cand_j[k]
-    dz0 = pos[i, 2] - pos[j, 2]
-    dx, dy, dz = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
-                               dz0, lx, ly, lz, periodic_z, le_offset)
-    r2 = dx * dx + dy * dy + dz * dz
-    ai = radii[i]
-    aj = radii[j]
-    rc = 0.5 * reach_factor * (ai + aj)
-    if r2 >= rc * rc:
-        return False
-    r = np.sqrt(r2)
-    s = r - ai - aj
-    if s * (ai + aj) > max_gap_factor * 2.0 * ai * aj:
-        return False
-    out_i[w] = i
-    out_j[w] = j
-    out_r[w] = r
-    inv = 1.0 / r
-    out_e[w, 0] = dx * inv
-    out_e[w, 1] = dy * inv
-    out_e[w, 2] = dz * inv
-    out_s[w] = s
-    out_ai[w] = ai
-    out_aj[w] = aj
-    out_shift[w] = np.floor(dz0 / lz + 0.5) * le_dv if periodic_z else 0.0
-    return True
-
-
-@nb.njit(cache=True)
-def active_pairs_kernel(pos, radii, cand_i, cand_j, n_cand, lx, ly, lz, periodic_z,
-                        le_offset, le_dv, reach_factor, max_gap_factor,
-                        out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
-    """Keep candidates with ``r < reach_factor (a_i + a_j)/2`` and gap below
-    ``max_gap_factor * a_e`` (a_e = 2 a_i a_j / (a_i + a_j)), in candidate order,
-    at the head of the outputs; return the count.
-
-    ``out_shift`` receives the x-velocity of j's image relative to j (Lees-Edwards:
-    ``k_z gdot Lz`` for a pair across the z boundary, else 0)."""
-    n = 0
-    for k in range(n_cand):
-        if _store_if_active(k, n, pos, radii, cand_i, cand_j, lx, ly, lz, periodic_z,
-                            le_offset, le_dv, reach_factor, max_gap_factor, out_i, out_j,
-                            out_r, out_e, out_s, out_ai, out_aj, out_shift):
-            n += 1
-    return n
-
-
-@nb.njit(cache=True)
-def active_pairs_tail_kernel(pos, radii, cand_i, cand_j, n_cand, lx, ly, lz, periodic_z,
-                             le_offset, le_dv, reach_factor, max_gap_factor, end,
-                             out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
-    """As :func:`active_pairs_kernel`, but the active pairs end at output slot
-    ``end`` (they fill ``[end - count, end)``, still in candidate order); return
-    the count. The candidates are visited last to first."""
-    n = 0
-    for k in range(n_cand - 1, -1, -1):
-        if _store_if_active(k, end - 1 - n, pos, radii, cand_i, cand_j, lx, ly, lz,
-                            periodic_z, le_offset, le_dv, reach_factor, max_gap_factor,
-                            out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
-            n += 1
-    return n
-
-
-@nb.njit(cache=True)
-def wall_contacts_kernel(pos, radii, lz, gap_factor, out_p, out_w, out_h, out_nz):
-    """Particle-wall pairs with surface gap ``h < gap_factor * a``.
-
-    Wall 0 is the bottom (z = 0, normal +z), wall 1 the top (z = Lz, normal -z).
-    ``out_nz`` is the z component of the unit normal pointing from wall to particle.
-    """
-    n = 0
-    for p in range(pos.shape[0]):
-        a = radii[p]
-        z = pos[p, 2]
-        hb = z - a
-        if hb < gap_factor * a:
-            out_p[n] = p
-            out_w[n] = 0
-            out_h[n] = hb
-            out_nz[n] = 1.0
-            n += 1
-        ht = lz - z - a
-        if ht < gap_factor * a:
-            out_p[n] = p
-            out_w[n] = 1
-            out_h[n] = ht
-            out_nz[n] = -1.0
-            n += 1
-    return n
+from .kernels.geometry import (  # noqa: F401 (re-exported: the kernels' old home)
+    active_pairs_kernel,
+    active_pairs_parallel,
+    active_pairs_tail_kernel,
+    current_min_gap,
+    minimum_image,
+    wall_contacts_kernel,
+)
 
 
 def _grow(arr: np.ndarray, n: int) -> np.ndarray:
@@ -162,7 +51,7 @@ class PairGeometry:
     _ai: np.ndarray = attrs.field(factory=lambda: np.zeros(0))
     _aj: np.ndarray = attrs.field(factory=lambda: np.zeros(0))
     _shift: np.ndarray = attrs.field(factory=lambda: np.zeros(0))
-    #: threads for the geometry pass and the law kernels (> 1: parallel kernels)
+    #: threads of the geometry pass (> 1: the parallel pass); laws never read it
     threads: int = 1
     #: block offsets of the active list (parallel pass only, else None; see
     #: :mod:`lubdyn.neighbours.base`)
@@ -206,8 +95,6 @@ class PairGeometry:
 
     def _update_parallel(self, state, cand_i, cand_j, n_cand, reach_factor, max_gap_factor,
                          le_dv, cand_offsets) -> None:
-        from .integrators.parallel_kernels import active_pairs_parallel
-
         # scratch for the thread pairs after the first (none with two threads)
         need = self.capacity if self.threads > 2 else 0
         if self._tmp is None or self._tmp[0].shape[0] != need:
@@ -222,6 +109,15 @@ class PairGeometry:
             self._shift, *self._tmp, offsets)
         self.block_offsets = offsets
 
+    def view(self, a: int, b: int) -> PairView:
+        """The active pairs ``a:b`` as a :class:`PairView` (views, no copies): what
+        the model's executor hands a law for one piece of the list."""
+        s = self.start
+        return PairView(b - a, self._i[s + a: s + b], self._j[s + a: s + b],
+                        self._r[s + a: s + b], self._e[s + a: s + b], self._s[s + a: s + b],
+                        self._ai[s + a: s + b], self._aj[s + a: s + b],
+                        self._shift[s + a: s + b])
+
     i = property(lambda self: self._i[self.start: self.start + self.n])
     j = property(lambda self: self._j[self.start: self.start + self.n])
     r = property(lambda self: self._r[self.start: self.start + self.n])
@@ -230,6 +126,39 @@ class PairGeometry:
     ai = property(lambda self: self._ai[self.start: self.start + self.n])
     aj = property(lambda self: self._aj[self.start: self.start + self.n])
     shift = property(lambda self: self._shift[self.start: self.start + self.n])
+
+
+@attrs.frozen(eq=False)
+class PairView:
+    """A contiguous piece of the active pair list, with the attributes of
+    :class:`PairGeometry` a law reads (arrays of length ``n``, views into the
+    model's work arrays; particle indices ``i, j`` stay global).
+
+    Attributes: ``n``; ``i, j`` (int64); ``r`` [length]; ``e`` (n, 3) unit vectors
+    from j to i; ``s`` gap [length]; ``ai, aj`` radii [length]; ``shift`` the
+    x-velocity [length/time] of j's Lees-Edwards image relative to j.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = PairGeometry()
+    >>> g.ensure(4)
+    >>> g.n = 4
+    >>> g._s[:4] = [0.1, 0.2, 0.3, 0.4]
+    >>> v = g.view(1, 3)
+    >>> v.n, v.s.tolist()
+    (2, [0.2, 0.3])
+    """
+
+    n: int
+    i: np.ndarray
+    j: np.ndarray
+    r: np.ndarray
+    e: np.ndarray
+    s: np.ndarray
+    ai: np.ndarray
+    aj: np.ndarray
+    shift: np.ndarray
 
 
 @attrs.define(eq=False)
@@ -262,21 +191,3 @@ class WallContacts:
     wall = property(lambda self: self._w[: self.n])
     h = property(lambda self: self._h[: self.n])
     nz = property(lambda self: self._nz[: self.n])
-
-
-@nb.njit(cache=True)
-def current_min_gap(pos, radii, pi, pj, n, lx, ly, lz, periodic_z, le_offset):
-    """Smallest surface gap over the given pairs at the current positions, and the
-    index of that pair (-1 if none)."""
-    best = np.inf
-    arg = -1
-    for k in range(n):
-        i = pi[k]
-        j = pj[k]
-        dx, dy, dz = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
-                                   pos[i, 2] - pos[j, 2], lx, ly, lz, periodic_z, le_offset)
-        g = np.sqrt(dx * dx + dy * dy + dz * dz) - radii[i] - radii[j]
-        if g < best:
-            best = g
-            arg = k
-    return best, arg

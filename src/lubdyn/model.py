@@ -5,6 +5,17 @@ central forces, wall pairs) and fills them by calling each interaction in its
 roles; integrators read those arrays and never ask which laws produced them.
 Roles nobody fills cost nothing: with no wall interaction no wall pairs are found,
 with no central force the force arrays stay zero and untouched.
+
+Threads reach the laws through the model alone: its executor
+(:class:`~lubdyn.kernels.schedule.PieceExecutor`) calls every ``pair_resistance``
+and ``pair_force`` law on contiguous pieces of the active pair list
+(:meth:`~lubdyn.geometry.PairGeometry.view` and the matching slices of the
+output arrays), one piece per thread, all at once. A law is written once,
+serially, and never looks at threads. For the result to be bit for bit that of
+one thread a law must be *per-pair independent*: what it adds to ``out[k]``
+depends only on pair ``k``'s geometry, the state and its parameters, and it
+writes nothing but ``out[k]`` (every law of the role conventions is). It runs
+concurrently when its numba kernel is compiled with ``nogil=True``.
 """
 
 from __future__ import annotations
@@ -12,8 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .boundaries import LeesEdwards, Walls
-from .geometry import PairGeometry, WallContacts, current_min_gap
-from .integrators.pair_algebra import explicit_pair_forces, explicit_wall_forces
+from .geometry import PairGeometry, WallContacts
 from .interactions.base import (
     BODY_FORCE,
     PAIR_FORCE,
@@ -26,6 +36,13 @@ from .interactions.base import (
     WallResistances,
     check_interaction,
 )
+from .kernels.forces import (
+    explicit_pair_forces,
+    explicit_pair_forces_parallel,
+    explicit_wall_forces,
+)
+from .kernels.geometry import current_min_gap
+from .kernels.schedule import PieceExecutor, zero_rows_parallel
 from .neighbours.base import NeighbourFinder
 
 
@@ -39,11 +56,12 @@ class ForceModel:
     boundary : Walls, LeesEdwards or None (quiescent, walls at rest if a wall
         interaction is present)
     threads : threads for the per-step kernels (default 1). With more than one, the
-        geometry pass, the Ball-Melrose and DLVO kernels, the explicit pair forces
-        and the semi-implicit sweeps use the block-parallel kernels of
-        :mod:`lubdyn.integrators.parallel_kernels`, whose results are bit for bit
-        those of the serial ones. ``parallel_min_block`` is the shortest block
-        split among the threads.
+        geometry pass, the explicit pair forces and the semi-implicit passes use the
+        block-parallel kernels of :mod:`lubdyn.kernels`, and the executor runs every
+        pair law on ``threads`` pieces of the pair list at once (see the module
+        docstring); the results are bit for bit those of one thread.
+        ``parallel_min_block`` is the shortest block (or law piece) split among
+        the threads [pairs].
 
     Everything it fills is in reduced units: pair resistances [force/velocity]
     and [torque/angular velocity], central forces [force] and their stiffnesses
@@ -97,8 +115,8 @@ class ForceModel:
         self.vwall = np.zeros((2, 3))
         self.le_dv = 0.0
         self.last_gaps = None
+        self._min_block = 256
         self.threads = int(threads)
-        self.parallel_min_block = 256
 
     def _set_walls(self, present: bool) -> None:
         """Whether the box has walls at z = 0 and z = Lz, and so wall pairs."""
@@ -134,6 +152,44 @@ class ForceModel:
         self.geometry.threads = self._threads
         if hasattr(self.neighbours, "threads"):
             self.neighbours.threads = self._threads
+        self.executor = PieceExecutor(self._threads, self._min_block)
+
+    @property
+    def parallel_min_block(self) -> int:
+        """Shortest pair block [pairs] the parallel kernels split among threads, and
+        shortest piece of the pair list the executor gives a thread (speed only;
+        the results do not depend on it)."""
+        return self._min_block
+
+    @parallel_min_block.setter
+    def parallel_min_block(self, value: int) -> None:
+        self._min_block = int(value)
+        self.executor = PieceExecutor(self._threads, self._min_block)
+
+    def _fill_pair_laws(self, state, resistances, forces) -> None:
+        """Let the given ``pair_resistance`` and ``pair_force`` laws add into
+        ``self.res`` and ``self.forces``: with one thread each law once over the
+        whole list, otherwise each piece of the executor in its own thread."""
+        g = self.geometry
+        if self._threads <= 1:
+            for it in resistances:
+                it.add_pair_resistance(g, state, self.res)
+            for it in forces:
+                it.add_pair_force(g, state, self.forces)
+            return
+        res, frc = self.res, self.forces
+
+        def piece(a: int, b: int) -> None:
+            view = g.view(a, b)
+            out_r = PairResistances(res.squeeze[a:b], res.shear[a:b], res.pump[a:b],
+                                    res.twist[a:b])
+            out_f = PairForces(frc.force[a:b], frc.stiffness[a:b])
+            for it in resistances:
+                it.add_pair_resistance(view, state, out_r)
+            for it in forces:
+                it.add_pair_force(view, state, out_f)
+
+        self.executor.run(g.n, piece)
 
     # -- set-up -----------------------------------------------------------------
     def setup(self, state) -> None:
@@ -181,8 +237,6 @@ class ForceModel:
             rb = self._res_buf[:, :n]
             fb = self._f_buf[:, :n]
             if self.threads > 1:
-                from .integrators.parallel_kernels import zero_rows_parallel
-
                 zero_rows_parallel(self.threads, self._res_buf, n)
                 zero_rows_parallel(self.threads, self._f_buf, n)
             else:
@@ -190,10 +244,7 @@ class ForceModel:
                 fb[:] = 0.0
             self.res = PairResistances(rb[0], rb[1], rb[2], rb[3])
             self.forces = PairForces(fb[0], fb[1])
-            for it in self.pair_resistances:
-                it.add_pair_resistance(self.geometry, state, self.res)
-            for it in self.pair_forces_laws:
-                it.add_pair_force(self.geometry, state, self.forces)
+            self._fill_pair_laws(state, self.pair_resistances, self.pair_forces_laws)
         if self.has_wall_pairs:
             self.walls.update(state, self.wall_reach)
             n = self.walls.n
@@ -209,13 +260,13 @@ class ForceModel:
                 it.add_wall_force(self.walls, state, self.wforces)
 
     def refresh_resistances(self, state) -> None:
-        """Re-evaluate the velocity-dependent resistances at the current velocities."""
+        """Re-evaluate the pair resistances at the velocities of ``state`` (a trial
+        view, :meth:`~lubdyn.state.State.with_velocities`, in the Picard iteration)."""
         self.res.squeeze[:] = 0.0
         self.res.shear[:] = 0.0
         self.res.pump[:] = 0.0
         self.res.twist[:] = 0.0
-        for it in self.pair_resistances:
-            it.add_pair_resistance(self.geometry, state, self.res)
+        self._fill_pair_laws(state, self.pair_resistances, ())
 
     def body_force(self, state) -> np.ndarray | None:
         """Sum of the ``body_force`` laws [force], shape (N, 3), or None without any."""
@@ -240,8 +291,6 @@ class ForceModel:
         if self.has_pairs and g.n:
             pair_force = np.zeros((g.n, 3)) if store else np.zeros((1, 3))
             if self.threads > 1 and g.block_offsets is not None:
-                from .integrators.parallel_kernels import explicit_pair_forces_parallel
-
                 explicit_pair_forces_parallel(
                     self.threads, g.block_offsets, g.n_domains, self.parallel_min_block,
                     g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, self.res.squeeze, self.res.shear,

@@ -131,7 +131,7 @@ class Simulation:
         (default: 50 times the largest imposed speed, or none without shear)
     snapshot_every : steps between in-memory copies of the last healthy state
     threads : threads for the per-step kernels (default 1). More than one runs the
-        block-parallel kernels (:mod:`lubdyn.integrators.parallel_kernels`), which
+        block-parallel kernels (:mod:`lubdyn.kernels`), which
         give bit-for-bit the single-thread trajectory; they are compiled on first
         use. Counts above numba's limit (``NUMBA_NUM_THREADS``, normally the number
         of cores) are reduced to it with a warning.
@@ -229,7 +229,7 @@ class Simulation:
             raise ValueError(f"threads must be an integer >= 1, got {value!r}")
         value = int(value)
         if value > 1:
-            from .integrators.parallel_kernels import configure_threads
+            from .kernels.schedule import configure_threads
 
             value = configure_threads(value)
         self.model.threads = value
@@ -342,7 +342,7 @@ class Simulation:
 
         if self.model.threads > 1:
             # numba's thread count is process-wide: another simulation may have changed it
-            from .integrators.parallel_kernels import configure_threads
+            from .kernels.schedule import configure_threads
 
             configure_threads(self.model.threads, warn=False)
         t0 = _time.perf_counter()

@@ -4,7 +4,7 @@ A pass visits the pairs, then the particle-wall pairs, and applies a central,
 momentum-conserving impulse to every pair (or wall pair) whose gap would close by
 more than the fraction ``gap_limit`` within the step at the current velocities
 (``lim = gap_limit / dt`` [1/time]); the kernels are in
-:mod:`lubdyn.integrators.pair_algebra`. A pass that corrects nothing certifies a
+:mod:`lubdyn.kernels.gap_limit`. A pass that corrects nothing certifies a
 lower bound [length] on every post-step gap.
 """
 
@@ -12,7 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .pair_algebra import project_gap_limits, project_wall_limits
+from ..kernels.gap_limit import (
+    project_gap_limits,
+    project_gap_limits_parallel,
+    project_wall_limits,
+)
 
 _DUMMY_IMP = np.zeros((1, 3))
 _DUMMY_WIMP = np.zeros((2, 3))
@@ -26,8 +30,6 @@ def projection_pass(dt, model, g, gn, wl, wn, v, inv_m, lim, coff, accumulate, i
     bound[0] = np.inf
     c = 0
     if gn and coff is not None:
-        from .parallel_kernels import project_gap_limits_parallel
-
         c += project_gap_limits_parallel(model.threads, coff, g.n_domains,
                                          model.parallel_min_block, g.i, g.j, g.e,
                                          g.shift, g.s, v, inv_m, lim, accumulate, imp,

@@ -8,7 +8,7 @@ One step of size ``dt`` (positions frozen during the velocity solve):
    applies the explicit body forces (``V += h F_body / m``), then visits the
    particle pairs in the candidate-list order, then the particle-wall pairs, and
    applies the exact backward-Euler pair update of
-   :mod:`lubdyn.integrators.pair_algebra` in place (Gauss-Seidel). Central forces
+   :mod:`lubdyn.kernels.pair_pass` in place (Gauss-Seidel). Central forces
    enter each pair update as an impulse ``h f``; with ``implicit_repulsion`` their
    stiffness is linearised over the step (``lookahead = dt``), which keeps stiff
    repulsion stable at large dt. ``n`` comes from the sweep control. A gap-limiter
@@ -27,17 +27,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.forces import max_stiffness, max_stiffness_parallel, max_wall_stiffness
+from ..kernels.pair_pass import (
+    pass_pairs_rot,
+    pass_pairs_rot_parallel,
+    pass_pairs_trans,
+    pass_pairs_trans_parallel,
+    pass_walls,
+)
 from ..units import Param
 from .base import Integrator, StepInfo
 from .gap_limiter import limiter_would_act, projection_pass
 from .motion import advance_le_offset, advance_positions, le_params
-from .pair_algebra import (
-    max_stiffness,
-    max_wall_stiffness,
-    sweep_pairs_rot,
-    sweep_pairs_trans,
-    sweep_walls,
-)
 from .sweep_control import (
     CONTROLS,
     FixedControl,
@@ -87,7 +88,7 @@ class SemiImplicit(Integrator):
         ``gap_limit`` of itself); otherwise it goes on, up to twice ``iterations``.
     gap_limit : largest fraction of a gap (pair or wall) that may close within one
         step (default 0.5; 0 switches the limiter off). See
-        :mod:`lubdyn.integrators.pair_algebra`.
+        :mod:`lubdyn.kernels.pair_pass`.
     """
 
     #: Gauss-Seidel iterations of the default (fixed-control) iterated step
@@ -214,8 +215,6 @@ class SemiImplicit(Integrator):
         s = 0.0
         if model.has_pairs and g.n:
             if getattr(model, "threads", 1) > 1:
-                from .parallel_kernels import max_stiffness_parallel
-
                 s = max_stiffness_parallel(model.threads, g.n, g.i, g.j, model.res.squeeze,
                                            model.forces.stiffness, lookahead, state.inv_m)
             else:
@@ -249,10 +248,6 @@ class SemiImplicit(Integrator):
             wstore = np.zeros((1, 3))
         coff = g.block_offsets if (gn and getattr(model, "threads", 1) > 1) else None
         if coff is not None:
-            from .parallel_kernels import (
-                sweep_pairs_rot_parallel,
-                sweep_pairs_trans_parallel,
-            )
             mb = model.parallel_min_block
             nt = model.threads
         for _ in range(n):
@@ -269,33 +264,33 @@ class SemiImplicit(Integrator):
                     v_prev = v.copy()
                     w_prev = None if w is None else w.copy()
                 if gn and coff is not None:
-                    # block-parallel sweep: bit for bit the serial one
+                    # block-parallel pass: bit for bit the serial one
                     if w is not None:
-                        sweep_pairs_rot_parallel(
+                        pass_pairs_rot_parallel(
                             nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
                             model.res.squeeze, model.res.shear, model.res.pump,
                             model.res.twist, model.forces.force, model.forces.stiffness,
                             lookahead, h, v, w, inv_m, state.inv_i, accumulate, imp, g.s, lim,
                             relax, store)
                     else:
-                        sweep_pairs_trans_parallel(
+                        pass_pairs_trans_parallel(
                             nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.shift, model.res.squeeze,
                             model.res.shear, model.forces.force, model.forces.stiffness,
                             lookahead, h, v, inv_m, accumulate, imp, g.s, lim, relax, store)
                 elif gn:
                     if w is not None:
-                        sweep_pairs_rot(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
+                        pass_pairs_rot(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
                                         model.res.squeeze, model.res.shear, model.res.pump,
                                         model.res.twist, model.forces.force,
                                         model.forces.stiffness, lookahead, h, v, w, inv_m,
                                         state.inv_i, accumulate, imp, g.s, lim, relax, store)
                     else:
-                        sweep_pairs_trans(gn, g.i, g.j, g.e, g.shift, model.res.squeeze,
+                        pass_pairs_trans(gn, g.i, g.j, g.e, g.shift, model.res.squeeze,
                                           model.res.shear, model.forces.force,
                                           model.forces.stiffness, lookahead, h, v, inv_m,
                                           accumulate, imp, g.s, lim, relax, store)
                 if wn:
-                    sweep_walls(wn, wl.p, wl.wall, wl.nz, model.wres.normal,
+                    pass_walls(wn, wl.p, wl.wall, wl.nz, model.wres.normal,
                                 model.wres.tangential, model.wforces.force,
                                 model.wforces.stiffness, lookahead, h, v, inv_m, model.vwall,
                                 accumulate, wimp, wl.h, lim, relax, wstore)

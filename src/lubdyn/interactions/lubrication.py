@@ -53,7 +53,7 @@ from .base import PAIR_RESISTANCE, Interaction, PairResistances
 PUMP_SCALES = {"jeffrey_onishi": 4.0, "paper": 1.0}
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def ball_melrose_kernel(s, ai, aj, n, eta, reach, r_delta, sq, sh, pu, tw, pump_scale=1.0):
     """Add Ball-Melrose resistances of the first ``n`` pairs to sq, sh, pu, tw
     (``pump_scale`` multiplies the printed pump: 1 as printed, 4 corrected)."""
@@ -163,13 +163,6 @@ class BallMelroseLubrication(Interaction):
         return 1.0
 
     def add_pair_resistance(self, pairs, state, out: PairResistances) -> None:
-        if getattr(pairs, "threads", 1) > 1:
-            from ..integrators.parallel_kernels import ball_melrose_parallel
-
-            ball_melrose_parallel(pairs.threads, pairs.s, pairs.ai, pairs.aj, pairs.n,
-                                  self.viscosity, self.cutoff, self.regularisation,
-                                  out.squeeze, out.shear, out.pump, out.twist, self.pump_scale)
-            return
         ball_melrose_kernel(pairs.s, pairs.ai, pairs.aj, pairs.n, self.viscosity, self.cutoff,
                             self.regularisation, out.squeeze, out.shear, out.pump, out.twist,
                             self.pump_scale)

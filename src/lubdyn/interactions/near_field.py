@@ -210,7 +210,7 @@ def near_field_pair(xi, ai, aj, tab, x0, dx):
     return sq, m11 / det, m00 / det, tw, -m01 / det
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def near_field_kernel(s, ai, aj, n, eta, reach, r_delta, tab, x0, dx, sq, sh, pu, tw):
     """Add the near-field resistances of the first ``n`` pairs to sq, sh, pu, tw."""
     for k in range(n):

@@ -28,7 +28,7 @@ from ._validators import non_negative, positive
 from .base import PAIR_FORCE, WALL_FORCE, Interaction, PairForces
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
     """Add the repulsion magnitude and stiffness of the first n pairs.
 
@@ -110,12 +110,6 @@ class DLVORepulsion(Interaction):
         return (self.cutoff - 2.0) if self.walls else 0.0
 
     def add_pair_force(self, pairs, state, out: PairForces) -> None:
-        if getattr(pairs, "threads", 1) > 1:
-            from ..integrators.parallel_kernels import dlvo_parallel
-
-            dlvo_parallel(pairs.threads, pairs.s, pairs.ai, pairs.aj, pairs.n, self.f0,
-                          self.tau, self.cutoff, out.force, out.stiffness)
-            return
         dlvo_kernel(pairs.s, pairs.ai, pairs.aj, pairs.n, self.f0, self.tau, self.cutoff,
                     out.force, out.stiffness)
 

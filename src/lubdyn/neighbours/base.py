@@ -20,7 +20,8 @@ finder and every thread count:
 then the colour blocks. Two slab blocks share no particle, and neither do two
 pairs of one colour, so the slab blocks can be swept concurrently and a colour
 block split among threads, with results that do not depend on the thread count
-(:mod:`lubdyn.integrators.parallel_kernels`).
+(:mod:`lubdyn.kernels.schedule`). The kernels of the order and of the
+displacement check are in :mod:`lubdyn.kernels.neighbours`.
 
 The finder rebuilds the list when some particle has moved by more than half the
 skin since the last build, or, with a Lees-Edwards offset, when twice the largest
@@ -40,76 +41,15 @@ from __future__ import annotations
 
 import abc
 
-import numba as nb
 import numpy as np
 
+from ..kernels.neighbours import (  # noqa: F401 (re-exported: the kernels' old home)
+    colour_pairs,
+    max_displacement_sq,
+    max_displacement_sq_parallel,
+    order_pairs,
+)
 from ..units import Param
-
-
-@nb.njit(cache=True)
-def max_displacement_sq(pos, ref, lx, ly, lz, periodic_z):
-    m = 0.0
-    for p in range(pos.shape[0]):
-        dx = pos[p, 0] - ref[p, 0]
-        dy = pos[p, 1] - ref[p, 1]
-        dz = pos[p, 2] - ref[p, 2]
-        dx -= lx * np.floor(dx / lx + 0.5)
-        dy -= ly * np.floor(dy / ly + 0.5)
-        if periodic_z:
-            dz -= lz * np.floor(dz / lz + 0.5)
-        d = dx * dx + dy * dy + dz * dz
-        if d > m:
-            m = d
-    return m
-
-
-@nb.njit(cache=True)
-def colour_pairs(pi, pj, n, npart):
-    """Greedy edge colouring in list order; returns (order, colour_offsets).
-
-    Colour 256, if present, is an overflow block whose pairs may share particles.
-    """
-    col = np.empty(n, np.int64)
-    nwords = 1
-    used = np.zeros((npart, 4), np.uint64)  # up to 256 colours
-    ncol = 0
-    one = np.uint64(1)
-    for k in range(n):
-        a = pi[k]
-        b = pj[k]
-        c = -1
-        for w in range(4):
-            m = used[a, w] | used[b, w]
-            if m != np.uint64(0xFFFFFFFFFFFFFFFF):
-                bit = 0
-                while (m >> np.uint64(bit)) & one:
-                    bit += 1
-                c = 64 * w + bit
-                used[a, w] |= one << np.uint64(bit)
-                used[b, w] |= one << np.uint64(bit)
-                if w + 1 > nwords:
-                    nwords = w + 1
-                break
-        if c < 0:
-            # more than 256 colours (only in unphysically dense lists): an overflow
-            # block, swept last and sequentially
-            c = 256
-        col[k] = c
-        if c + 1 > ncol:
-            ncol = c + 1
-    counts = np.zeros(ncol + 1, np.int64)
-    for k in range(n):
-        counts[col[k] + 1] += 1
-    for c in range(ncol):
-        counts[c + 1] += counts[c]
-    offsets = counts.copy()
-    pos = counts[:-1].copy()
-    order = np.empty(n, np.int64)
-    for k in range(n):
-        order[pos[col[k]]] = k
-        pos[col[k]] += 1
-    return order, offsets
-
 
 #: most slabs the pair list is cut into (see the module docstring)
 MAX_DOMAINS = 16
@@ -126,76 +66,6 @@ def domain_count(ly: float, reach: float, width: float = DEFAULT_DOMAIN_WIDTH,
     while 2 * k <= max_domains and reach > 0 and ly / (2 * k) >= width * reach:
         k *= 2
     return k
-
-
-@nb.njit(cache=True)
-def order_pairs(pi, pj, n, npart, y, ly, ndom):
-    """The list order of the module docstring; returns (order, block_offsets).
-
-    ``y``: the particles' y coordinates, ``ly`` the box length in y, ``ndom`` the
-    number of slabs. ``block_offsets`` has ``ndom + 1 + n_colours`` entries; a
-    cross-slab colour 256, if present, is an overflow block whose pairs may share
-    particles.
-    """
-    if ndom <= 1:
-        order = np.arange(n)
-        offsets = np.empty(2, np.int64)
-        offsets[0] = 0
-        offsets[1] = n
-        return order, offsets
-    # slab of each particle: cuts at equal shares of the pair ends, in y order
-    ends = np.zeros(npart)
-    for k in range(n):
-        ends[pi[k]] += 1.0
-        ends[pj[k]] += 1.0
-    yy = np.empty(npart)
-    for p in range(npart):
-        yy[p] = y[p] - ly * np.floor(y[p] / ly)
-    by_y = np.argsort(yy, kind="mergesort")
-    total = 2.0 * n
-    dom = np.empty(npart, np.int64)
-    cum = 0.0
-    for q in range(npart):
-        p = by_y[q]
-        if total > 0:
-            d = int((cum + 0.5 * ends[p]) * ndom / total)
-        else:
-            d = (q * ndom) // npart
-        dom[p] = min(ndom - 1, d)
-        cum += ends[p]
-    # slab blocks in list order, then the cross pairs coloured
-    counts = np.zeros(ndom + 1, np.int64)
-    n_cross = 0
-    for k in range(n):
-        d = dom[pi[k]]
-        if d == dom[pj[k]]:
-            counts[d + 1] += 1
-        else:
-            n_cross += 1
-    for d in range(ndom):
-        counts[d + 1] += counts[d]
-    order = np.empty(n, np.int64)
-    fill = counts[:-1].copy()
-    cross = np.empty(n_cross, np.int64)
-    m = 0
-    for k in range(n):
-        d = dom[pi[k]]
-        if d == dom[pj[k]]:
-            order[fill[d]] = k
-            fill[d] += 1
-        else:
-            cross[m] = k
-            m += 1
-    corder, coffsets = colour_pairs(pi[cross], pj[cross], n_cross, npart)
-    base = counts[ndom]
-    for q in range(n_cross):
-        order[base + q] = cross[corder[q]]
-    nc = coffsets.shape[0] - 1
-    offsets = np.empty(ndom + 1 + max(nc, 0), np.int64)
-    offsets[: ndom + 1] = counts
-    for c in range(nc):
-        offsets[ndom + 1 + c] = base + coffsets[c + 1]
-    return order, offsets
 
 
 class NeighbourFinder(abc.ABC):
@@ -288,8 +158,6 @@ class NeighbourFinder(abc.ABC):
             return True
         lx, ly, lz = state.box.lengths
         if self.threads > 1:
-            from ..integrators.parallel_kernels import max_displacement_sq_parallel
-
             d2 = max_displacement_sq_parallel(self.threads, state.positions, self._ref_pos,
                                               lx, ly, lz, state.box.periodic_z)
         else:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..geometry import minimum_image
+from ..kernels.geometry import minimum_image
 from .base import NeighbourFinder
 
 

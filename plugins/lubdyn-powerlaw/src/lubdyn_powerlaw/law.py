@@ -80,7 +80,7 @@ def squeeze_force(h, speed, reduced_radius, consistency, n):
             * h ** ((1 - 3 * n) / 2) * np.abs(speed) ** n)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)  # nogil: lubdyn's executor runs pieces at once
 def powerlaw_kernel(npairs, pi, pj, e, s, ai, aj, shift, vel, eta0, consistency, index, cn,
                     reach, r_delta, tangential, sq, sh, pu, tw):
     """Add the resistances (P4) (and the tangential Ball-Melrose terms) of the first
