@@ -114,7 +114,7 @@ class ForceModel:
         self._w_buf = np.zeros((4, 0))
         self.vwall = np.zeros((2, 3))
         self.le_dv = 0.0
-        self.last_gaps = None
+        self._last_gaps = None
         self._min_block = 256
         self.threads = int(threads)
 
@@ -318,7 +318,7 @@ class ForceModel:
         """(min pair gap, pair), (min wall gap, particle) at the *current* positions,
         over the pairs of the last :meth:`prepare` (any pair that can overlap within
         one step is among them) and all particles for the walls. Also kept as
-        ``self.last_gaps`` for the diagnostics."""
+        :attr:`last_gaps` for the diagnostics."""
         out_pair = (np.inf, (-1, -1))
         g = self.geometry
         if self.has_pairs and g.n:
@@ -328,7 +328,7 @@ class ForceModel:
             if k >= 0:
                 out_pair = (float(gap), (int(g.i[k]), int(g.j[k])))
         out_wall = self._min_wall_gap_all(state) if self.has_walls else (np.inf, -1)
-        self.last_gaps = (out_pair, out_wall)
+        self._last_gaps = (out_pair, out_wall)
         return out_pair, out_wall
 
     @staticmethod
@@ -356,15 +356,27 @@ class ForceModel:
                     out_wall = (float(self.walls.h[k]), int(self.walls.p[k]))
             else:
                 out_wall = self._min_wall_gap_all(state)
-        self.last_gaps = (out_pair, out_wall)
+        self._last_gaps = (out_pair, out_wall)
         return out_pair, out_wall
+
+    @property
+    def last_gaps(self):
+        """The smallest gaps [length] the model last computed at the current
+        positions (:meth:`gaps_now`, :meth:`prepared_min_gaps`), or None once
+        :meth:`forget_gaps` said the positions moved on. The model alone writes it."""
+        return self._last_gaps
+
+    def forget_gaps(self) -> None:
+        """The positions changed since the gaps were last computed (the health
+        check skipped them): :meth:`min_gaps` falls back to the last geometry."""
+        self._last_gaps = None
 
     def min_gaps(self):
         """(min pair gap, its pair (i, j)), (min wall gap, its particle): at the
         current positions when the simulation has checked them, else at the
         positions of the last :meth:`prepare`."""
-        if self.last_gaps is not None:
-            return self.last_gaps
+        if self._last_gaps is not None:
+            return self._last_gaps
         out_pair = (np.inf, (-1, -1))
         if self.has_pairs and self.geometry.n:
             k = int(np.argmin(self.geometry.s))

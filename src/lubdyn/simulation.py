@@ -269,7 +269,7 @@ class Simulation:
         if info.min_gaps is not None:
             (gap, pair), (wgap, wp) = info.min_gaps
         elif info.gap_bound > self._gap_floor and not exact:
-            self.model.last_gaps = None
+            self.model.forget_gaps()
             return
         else:
             (gap, pair), (wgap, wp) = self.model.gaps_now(st)
@@ -291,8 +291,7 @@ class Simulation:
         st = self.state
         ctx = SampleContext(state=st, model=self.model, integrator=self.integrator,
                             info=info, viscosity=self.viscosity, shear_rate=self.shear_rate,
-                            pair_force=self.integrator.pair_force,
-                            wall_force=self.integrator.wall_force)
+                            pair_force=info.pair_force, wall_force=info.wall_force)
         row = {"step": st.step, "time": st.time, "strain": self.strain}
         for ob in due:
             row.update(ob.sample(ctx, row))

@@ -6,6 +6,8 @@ time from the scene). Nothing here knows about interactions or integrators.
 
 from __future__ import annotations
 
+import copy
+
 import attrs
 import numpy as np
 
@@ -138,6 +140,26 @@ class State:
                      radii=self.radii.copy(), masses=self.masses.copy(),
                      inertia=None if self.inertia is None else self.inertia.copy(),
                      box=self.box, time=self.time, step=self.step, le_offset=self.le_offset)
+
+    def with_velocities(self, velocities: np.ndarray, omegas: np.ndarray | None) -> State:
+        """A view of this state at other velocities [length/time] and angular
+        velocities [1/time]: every other array is shared, nothing is copied or
+        validated, and this state is not changed. The semi-implicit step hands it
+        to velocity-dependent laws at the trial velocities of its Picard iteration.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from lubdyn import Box, State
+        >>> st = State.from_arrays([[1.0, 1, 1]], radii=1.0, box=Box((4, 4, 4)))
+        >>> trial = st.with_velocities(np.ones((1, 3)), st.omegas)
+        >>> trial.velocities.tolist(), st.velocities.tolist(), trial.positions is st.positions
+        ([[1.0, 1.0, 1.0]], [[0.0, 0.0, 0.0]], True)
+        """
+        view = copy.copy(self)
+        view.velocities = velocities
+        view.omegas = omegas
+        return view
 
     def linear_momentum(self) -> np.ndarray:
         """Total linear momentum ``P = sum_i m_i v_i`` [mass length/time], shape (3,).

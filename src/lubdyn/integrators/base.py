@@ -5,10 +5,13 @@ the arrays a :class:`~lubdyn.model.ForceModel` fills. It owns its algorithm and
 its adaptive state (e.g. the current number of sweeps), which it exposes through
 ``state_dict`` for checkpoints.
 
-Each step returns a :class:`StepInfo`; when asked (``want_pair_forces``) it also
-leaves the pair forces of that step in ``pair_force`` (aligned with
-``model.geometry``) and the force on each wall in ``wall_force`` for the stress
-observables.
+Each step returns a :class:`StepInfo`, the one channel from the step to the
+simulation and the observables: when asked (``want_pair_forces``) it carries the
+pair forces of that step (``pair_force``, aligned with ``model.geometry``) and
+the force on each wall (``wall_force``) for the stress observables. The
+integrator keeps nothing else of the step for others to read (its read-only
+``pair_force`` and ``wall_force`` properties only repeat the last StepInfo's, for
+old callers).
 """
 
 from __future__ import annotations
@@ -33,8 +36,11 @@ class StepInfo:
         explicit integrators) [dimensionless count]
     sweeps_spent : sweeps computed, including the sweep-control checks
     max_speed : largest particle speed after the step [length/time]
-    error_v, error_w : last sweep-control error estimates of the velocities and
+    error_v, error_w : last pass-control error estimates of the velocities and
         angular velocities [dimensionless, relative] (nan when not checked)
+    pair_force, wall_force : the step's pair forces (n_pairs, 3) and wall forces
+        (2, 3) [force] when asked for, else None
+    passes : Gauss-Seidel passes over the pairs in this step (0 for explicit)
 
     Examples
     --------
@@ -54,6 +60,13 @@ class StepInfo:
     #: the minimum gaps at the post-step positions, if the integrator computed them:
     #: ((gap, (i, j)), (wall gap, particle)), as :meth:`ForceModel.gaps_now`
     min_gaps: tuple | None = None
+    #: (n_pairs, 3) force on i from j [force] of every pair of ``model.geometry``
+    #: over the step, when the step was asked for it (``want_pair_forces``)
+    pair_force: np.ndarray | None = None
+    #: (2, 3) force on the bottom and the top wall [force], when asked
+    wall_force: np.ndarray | None = None
+    #: Gauss-Seidel passes over the pairs made in this step (semi-implicit only)
+    passes: int = 0
 
 
 class Integrator(abc.ABC):
@@ -101,8 +114,24 @@ class Integrator(abc.ABC):
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive number, got {dt!r}")
         self.dt = float(dt)
-        self.pair_force: np.ndarray | None = None
-        self.wall_force: np.ndarray | None = None
+        self._last_step: StepInfo | None = None
+
+    def _report(self, info: StepInfo) -> StepInfo:
+        """Return ``info`` from :meth:`step` (kept only for the compatibility
+        properties :attr:`pair_force` and :attr:`wall_force`)."""
+        self._last_step = info
+        return info
+
+    @property
+    def pair_force(self) -> np.ndarray | None:
+        """The last step's ``StepInfo.pair_force`` [force] (read-only; read the
+        StepInfo instead)."""
+        return None if self._last_step is None else self._last_step.pair_force
+
+    @property
+    def wall_force(self) -> np.ndarray | None:
+        """The last step's ``StepInfo.wall_force`` [force] (read-only)."""
+        return None if self._last_step is None else self._last_step.wall_force
 
     def setup(self, model, state) -> None:
         """Called once before the first step."""

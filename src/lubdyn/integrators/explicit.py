@@ -107,10 +107,10 @@ class VelocityVerlet(Integrator):
         if rot:
             kick_average(state.omegas, t0, t1, state.inv_i, 0.5 * dt, threads=nt)
         self._f, self._t = f1, t1
-        self.pair_force, self.wall_force = pf, wf
         state.time += dt
         state.step += 1
-        return StepInfo(max_speed=float(np.sqrt(vmax2)), min_gaps=gaps)
+        return self._report(StepInfo(max_speed=float(np.sqrt(vmax2)), min_gaps=gaps,
+                                     pair_force=pf, wall_force=wf))
 
 
 class Euler(Integrator):
@@ -144,7 +144,6 @@ class Euler(Integrator):
         model.prepare(state)
         f, t, pf, wf = model.total_forces(state, state.velocities, state.omegas,
                                           want_pair_forces)
-        self.pair_force, self.wall_force = pf, wf
         lx, ly, lz = state.box.lengths
         advance_le_offset(state, model.boundary, dt)  # wrap with the offset at t + dt
         off, dv = le_params(state, model.boundary)
@@ -158,4 +157,5 @@ class Euler(Integrator):
             kick(state.omegas, t, state.inv_i, dt, state.omegas, threads=nt)
         state.time += dt
         state.step += 1
-        return StepInfo(max_speed=float(np.sqrt(vmax2)))
+        return self._report(StepInfo(max_speed=float(np.sqrt(vmax2)), pair_force=pf,
+                                     wall_force=wf))

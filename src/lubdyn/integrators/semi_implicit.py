@@ -358,28 +358,24 @@ class SemiImplicit(Integrator):
     def _solve_lagged(self, n, state, model, v0, w0, lookahead, accumulate, accel=None):
         """Picard iteration for velocity-dependent resistances."""
         v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate, accel)
-        keep_v, keep_w = state.velocities, state.omegas
-        try:
-            for it in range(self.max_picard):
-                old = np.stack([model.res.squeeze.copy(), model.res.shear.copy(),
-                                model.res.pump.copy(), model.res.twist.copy()])
-                state.velocities, state.omegas = v, w
-                model.refresh_resistances(state)
-                new = np.stack([model.res.squeeze, model.res.shear, model.res.pump,
-                                model.res.twist])
-                scale = max(float(np.max(np.abs(new))) if new.size else 0.0, 1e-300)
-                change = float(np.max(np.abs(new - old))) / scale if new.size else 0.0
-                self.picard_iterations = it + 1
-                if change < self.picard_tolerance:
-                    break
-                v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate,
-                                           accel)
-        finally:
-            state.velocities, state.omegas = keep_v, keep_w
+        for it in range(self.max_picard):
+            old = np.stack([model.res.squeeze.copy(), model.res.shear.copy(),
+                            model.res.pump.copy(), model.res.twist.copy()])
+            # the laws see the trial velocities through a view; the state is not written
+            model.refresh_resistances(state.with_velocities(v, w))
+            new = np.stack([model.res.squeeze, model.res.shear, model.res.pump,
+                            model.res.twist])
+            scale = max(float(np.max(np.abs(new))) if new.size else 0.0, 1e-300)
+            change = float(np.max(np.abs(new - old))) / scale if new.size else 0.0
+            self.picard_iterations = it + 1
+            if change < self.picard_tolerance:
+                break
+            v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate, accel)
         return v, w, extra
 
     def step(self, state, model, want_pair_forces: bool = False) -> StepInfo:
         dt = self.dt
+        passes0 = self.iterations_done
         model.prepare(state)
         v0 = state.velocities
         bf = model.body_force(state)
@@ -398,9 +394,8 @@ class SemiImplicit(Integrator):
         if w0 is not None:
             state.omegas[:] = res.w
         imp, wimp, gap_bound = res.extra
-        if want_pair_forces:
-            self.pair_force = imp / dt
-            self.wall_force = wimp / dt
+        pair_force = imp / dt if want_pair_forces else None
+        wall_force = wimp / dt if want_pair_forces else None
         lx, ly, lz = state.box.lengths
         advance_le_offset(state, model.boundary, dt)  # wrap with the offset at t + dt
         off, dv = le_params(state, model.boundary)
@@ -410,5 +405,7 @@ class SemiImplicit(Integrator):
         state.time += dt
         state.step += 1
         ev, ew = self.control.last_error if checked else (np.nan, np.nan)
-        return StepInfo(n_sweep=res.n, sweeps_spent=spent, max_speed=float(np.sqrt(vmax2)),
-                        error_v=ev, error_w=ew, gap_bound=gap_bound)
+        return self._report(StepInfo(
+            n_sweep=res.n, sweeps_spent=spent, max_speed=float(np.sqrt(vmax2)), error_v=ev,
+            error_w=ew, gap_bound=gap_bound, pair_force=pair_force, wall_force=wall_force,
+            passes=self.iterations_done - passes0))
