@@ -2,7 +2,7 @@
 
 An integrator advances a :class:`~lubdyn.state.State` by one time step ``dt`` using
 the arrays a :class:`~lubdyn.model.ForceModel` fills. It owns its algorithm and
-its adaptive state (e.g. the current number of sweeps), which it exposes through
+its adaptive state (e.g. the current number of passes), which it exposes through
 ``state_dict`` for checkpoints.
 
 Each step returns a :class:`StepInfo`, the one channel from the step to the
@@ -52,7 +52,7 @@ class StepInfo:
     n_sweep: int = 0          # sweeps in the retained solution (0 for explicit)
     sweeps_spent: int = 0     # sweeps computed including checks
     max_speed: float = 0.0    # [length/time]
-    error_v: float = np.nan   # last sweep-control estimate, if checked this step
+    error_v: float = np.nan   # last pass-control estimate, if checked this step
     error_w: float = np.nan
     #: a proven lower bound [length] on every gap (pair and wall) after the step, or
     #: -inf; lets the health check skip recomputing the gaps

@@ -26,7 +26,7 @@ def projection_pass(dt, model, g, gn, wl, wn, v, inv_m, lim, coff, accumulate, i
                     bound) -> int:
     """One gap-limiter pass over the pairs, then the wall pairs, on ``v`` in place;
     returns the corrections made and lowers ``bound[0]`` to the certified post-step
-    gap. ``coff``: block offsets of the parallel sweep (None: serial)."""
+    gap. ``coff``: block offsets of the parallel pass (None: serial)."""
     bound[0] = np.inf
     c = 0
     if gn and coff is not None:

@@ -4,14 +4,14 @@ One step of size ``dt`` (positions frozen during the velocity solve):
 
 1. ``model.prepare``: neighbours, pair geometry, resistances, central forces, wall
    pairs (positions at the start of the step).
-2. Velocity solve with ``n`` sweeps of sub-step ``h = dt/n``; each sub-step first
+2. Velocity solve with ``n`` passes of sub-step ``h = dt/n``; each sub-step first
    applies the explicit body forces (``V += h F_body / m``), then visits the
    particle pairs in the candidate-list order, then the particle-wall pairs, and
    applies the exact backward-Euler pair update of
    :mod:`lubdyn.kernels.pair_pass` in place (Gauss-Seidel). Central forces
    enter each pair update as an impulse ``h f``; with ``implicit_repulsion`` their
    stiffness is linearised over the step (``lookahead = dt``), which keeps stiff
-   repulsion stable at large dt. ``n`` comes from the sweep control. A gap-limiter
+   repulsion stable at large dt. ``n`` comes from the pass control. A gap-limiter
    projection then makes sure no pair (or wall) gap closes by more than the
    fraction ``gap_limit`` in this step: passes over the pairs apply central
    impulses to pairs that would, until none does (the hard-sphere limit of a
@@ -28,24 +28,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.forces import max_stiffness, max_stiffness_parallel, max_wall_stiffness
-from ..kernels.pair_pass import (
-    pass_pairs_rot,
-    pass_pairs_rot_parallel,
-    pass_pairs_trans,
-    pass_pairs_trans_parallel,
-    pass_walls,
-)
 from ..units import Param
 from .base import Integrator, StepInfo
 from .gap_limiter import limiter_would_act, projection_pass
 from .motion import advance_le_offset, advance_positions, le_params
-from .sweep_control import (
+from .pass_control import (
     CONTROLS,
     FixedControl,
     MonitoredControl,
-    SweepControl,
+    PassControl,
     relative_l2,
 )
+from .passes import one_pass
 
 
 class SemiImplicit(Integrator):
@@ -56,25 +50,25 @@ class SemiImplicit(Integrator):
     docs/stability.md: one sub-step per step (``control = "fixed"``,
     ``n_sweep = 1``), iterated as over-relaxed block Gauss-Seidel (``iterations =
     30``, ``relaxation = 1.4``, ``tolerance = 1e-3``) with gap-aware convergence.
-    The paper's sub-stepped scheme (one sweep per sub-step, adaptive sweep count)
+    The paper's sub-stepped scheme (one pass per sub-step, adaptive pass count)
     is :class:`~lubdyn.integrators.semi_implicit_paper.SemiImplicitPaper`
     (``type = "semi_implicit_paper"``).
 
     Parameters
     ----------
     dt : time step [time]
-    tolerance : sweep-control tolerance eps of Eq. (30) (paper: 1e-3); also the
+    tolerance : pass-control tolerance eps of Eq. (30) (paper: 1e-3); also the
         default ``iteration_tolerance``
-    max_sweeps : largest number of sweeps (paper: 1024)
-    control : ``"fixed"`` (default: ``n_sweep`` sweeps, no test), ``"monitored"``
+    max_sweeps : largest number of passes (paper: 1024)
+    control : ``"fixed"`` (default: ``n_sweep`` passes, no test), ``"monitored"``
         (the paper's test run as a check, cheaper) or ``"published"`` (the paper's)
     implicit_repulsion : linearise central forces over the step (default True;
         False is the paper's explicit repulsion)
-    n_sweep : initial (or, with ``"fixed"``, constant) number of sweeps
+    n_sweep : initial (or, with ``"fixed"``, constant) number of passes
     picard_tolerance, max_picard : for velocity-dependent resistances
     iterations : Gauss-Seidel iterations per sub-step. Default (None): 30 with the
         fixed control (the iterated step), 1 with an adaptive control (the paper's
-        single sweep per sub-step). More than 1 iterate the coupled backward-Euler
+        single pass per sub-step). More than 1 iterate the coupled backward-Euler
         system towards its exact solution (each pair takes back its previous
         impulse and re-solves), stopping when no particle's velocity changes by
         more than ``iteration_tolerance`` (default: ``tolerance``) times ``gdot a``
@@ -97,15 +91,15 @@ class SemiImplicit(Integrator):
     implicit = True
     #: scene parameters and their kinds (the defaults are those of ``__init__``)
     parameters = {
-        "tolerance": Param("dimensionless", "sweep-control tolerance eps"),
-        "max_sweeps": Param("integer", "largest number of sweeps", low=1),
-        "control": Param("choice", "sweep control", choices=tuple(CONTROLS)),
+        "tolerance": Param("dimensionless", "pass-control tolerance eps"),
+        "max_sweeps": Param("integer", "largest number of passes", low=1),
+        "control": Param("choice", "pass control", choices=tuple(CONTROLS)),
         "implicit_repulsion": Param("boolean", "linearise central forces over the step"),
-        "n_sweep": Param("integer", "initial (fixed: constant) number of sweeps", low=1),
+        "n_sweep": Param("integer", "initial (fixed: constant) number of passes", low=1),
         "picard_tolerance": Param("dimensionless", "Picard tolerance (relative)"),
         "max_picard": Param("integer", "largest number of Picard iterations", low=1),
-        "max_interval": Param("integer", "largest steps between sweep-count checks", low=1),
-        "velocity_scale": Param("velocity", "velocity scale of the sweep-control floor"),
+        "max_interval": Param("integer", "largest steps between pass-count checks", low=1),
+        "velocity_scale": Param("velocity", "velocity scale of the pass-control floor"),
         "gap_limit": Param("dimensionless", "largest fraction of a gap closed in a step"),
         "iterations": Param("integer", "Gauss-Seidel iterations per sub-step (default: 30 "
                             "with the fixed control, 1 with an adaptive one)", low=1),
@@ -116,7 +110,7 @@ class SemiImplicit(Integrator):
     }
 
     def __init__(self, dt: float, tolerance: float = 1e-3, max_sweeps: int = 1024,
-                 control: str | SweepControl = "fixed", implicit_repulsion: bool = True,
+                 control: str | PassControl = "fixed", implicit_repulsion: bool = True,
                  n_sweep: int = 1, picard_tolerance: float = 1e-6, max_picard: int = 50,
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int | None = None,
@@ -153,7 +147,7 @@ class SemiImplicit(Integrator):
         self.max_projections = 50
         self.limited = 0  # pair corrections made by the gap limiter (cumulative)
         self.velocity_scale = velocity_scale
-        if isinstance(control, SweepControl):
+        if isinstance(control, PassControl):
             self.control = control
         elif control == "fixed":
             self.control = CONTROLS["fixed"](n_sweep)
@@ -162,7 +156,7 @@ class SemiImplicit(Integrator):
         elif control in CONTROLS:
             self.control = CONTROLS[control](tolerance, max_sweeps)
         else:
-            raise ValueError(f"unknown sweep control {control!r}; use one of {sorted(CONTROLS)}")
+            raise ValueError(f"unknown pass control {control!r}; use one of {sorted(CONTROLS)}")
         self.control.n = max(1, int(n_sweep))
         self.implicit_repulsion = bool(implicit_repulsion)
         self.picard_tolerance = float(picard_tolerance)
@@ -170,7 +164,7 @@ class SemiImplicit(Integrator):
         self.picard_iterations = 0
 
     def setup(self, model, state) -> None:
-        """Set the absolute floor of the sweep-control norms: ``1e-6`` of a velocity
+        """Set the absolute floor of the pass-control norms: ``1e-6`` of a velocity
         scale (``velocity_scale`` or the imposed ``gdot Lz/2``) times sqrt(N), so that
         a suspension coming to rest does not drive ``n`` up on round-off."""
         scale = self.velocity_scale
@@ -226,7 +220,7 @@ class SemiImplicit(Integrator):
                                           lookahead, state.inv_m))
         return s * self.dt / max(self.control.n, 1)
 
-    def _sweeps(self, n, state, model, v0, w0, lookahead, accumulate, accel=None):
+    def _passes(self, n, state, model, v0, w0, lookahead, accumulate, accel=None):
         v = v0.copy()
         w = None if w0 is None else w0.copy()
         h = self.dt / n
@@ -247,9 +241,6 @@ class SemiImplicit(Integrator):
             store = np.zeros((1, 9))
             wstore = np.zeros((1, 3))
         coff = g.block_offsets if (gn and getattr(model, "threads", 1) > 1) else None
-        if coff is not None:
-            mb = model.parallel_min_block
-            nt = model.threads
         for _ in range(n):
             if accel is not None:
                 v += h * accel
@@ -263,37 +254,8 @@ class SemiImplicit(Integrator):
                 if iterate and it > 0:
                     v_prev = v.copy()
                     w_prev = None if w is None else w.copy()
-                if gn and coff is not None:
-                    # block-parallel pass: bit for bit the serial one
-                    if w is not None:
-                        pass_pairs_rot_parallel(
-                            nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
-                            model.res.squeeze, model.res.shear, model.res.pump,
-                            model.res.twist, model.forces.force, model.forces.stiffness,
-                            lookahead, h, v, w, inv_m, state.inv_i, accumulate, imp, g.s, lim,
-                            relax, store)
-                    else:
-                        pass_pairs_trans_parallel(
-                            nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.shift, model.res.squeeze,
-                            model.res.shear, model.forces.force, model.forces.stiffness,
-                            lookahead, h, v, inv_m, accumulate, imp, g.s, lim, relax, store)
-                elif gn:
-                    if w is not None:
-                        pass_pairs_rot(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
-                                        model.res.squeeze, model.res.shear, model.res.pump,
-                                        model.res.twist, model.forces.force,
-                                        model.forces.stiffness, lookahead, h, v, w, inv_m,
-                                        state.inv_i, accumulate, imp, g.s, lim, relax, store)
-                    else:
-                        pass_pairs_trans(gn, g.i, g.j, g.e, g.shift, model.res.squeeze,
-                                          model.res.shear, model.forces.force,
-                                          model.forces.stiffness, lookahead, h, v, inv_m,
-                                          accumulate, imp, g.s, lim, relax, store)
-                if wn:
-                    pass_walls(wn, wl.p, wl.wall, wl.nz, model.wres.normal,
-                                model.wres.tangential, model.wforces.force,
-                                model.wforces.stiffness, lookahead, h, v, inv_m, model.vwall,
-                                accumulate, wimp, wl.h, lim, relax, wstore)
+                one_pass(model, state, gn, wn, coff, v, w, h, lookahead, accumulate, imp,
+                         wimp, lim, relax, store, wstore)
                 self.iterations_done += 1
                 if not iterate:
                     continue
@@ -357,7 +319,7 @@ class SemiImplicit(Integrator):
 
     def _solve_lagged(self, n, state, model, v0, w0, lookahead, accumulate, accel=None):
         """Picard iteration for velocity-dependent resistances."""
-        v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate, accel)
+        v, w, extra = self._passes(n, state, model, v0, w0, lookahead, accumulate, accel)
         for it in range(self.max_picard):
             old = np.stack([model.res.squeeze.copy(), model.res.shear.copy(),
                             model.res.pump.copy(), model.res.twist.copy()])
@@ -370,7 +332,7 @@ class SemiImplicit(Integrator):
             self.picard_iterations = it + 1
             if change < self.picard_tolerance:
                 break
-            v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate, accel)
+            v, w, extra = self._passes(n, state, model, v0, w0, lookahead, accumulate, accel)
         return v, w, extra
 
     def step(self, state, model, want_pair_forces: bool = False) -> StepInfo:
@@ -382,7 +344,7 @@ class SemiImplicit(Integrator):
         accel = None if bf is None else bf * state.inv_m[:, None]
         w0 = state.omegas
         lookahead = dt if self.implicit_repulsion else 0.0
-        solve = self._solve_lagged if model.velocity_dependent else self._sweeps
+        solve = self._solve_lagged if model.velocity_dependent else self._passes
 
         def run(n):
             return solve(n, state, model, v0, w0, lookahead, want_pair_forces, accel)

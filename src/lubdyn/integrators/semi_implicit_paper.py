@@ -1,9 +1,9 @@
 """The paper's semi-implicit scheme, as published (paper Sec. 3).
 
 One step of ``dt`` is split into ``n`` sub-steps of ``dt/n``, each a single
-Gauss-Seidel sweep of the exact pair updates over the pairs and then the wall
+Gauss-Seidel pass of the exact pair updates over the pairs and then the wall
 pairs; ``n`` is chosen every step by the paper's test of Eq. (30): the velocities
-after ``n`` and ``n/2`` sweeps agree to the relative L2 tolerance ``eps``
+after ``n`` and ``n/2`` passes agree to the relative L2 tolerance ``eps``
 (``control = "published"``), and the repulsion is integrated explicitly
 (``implicit_repulsion = false``). Those are the defaults here; every parameter
 of :class:`~lubdyn.integrators.semi_implicit.SemiImplicit` may still be set
@@ -19,20 +19,20 @@ acts.
 
 from __future__ import annotations
 
+from .pass_control import PassControl
 from .semi_implicit import SemiImplicit
-from .sweep_control import SweepControl
 
 
 class SemiImplicitPaper(SemiImplicit):
-    """The paper's sub-stepped semi-implicit scheme with its published sweep control.
+    """The paper's sub-stepped semi-implicit scheme with its published pass control.
 
     Parameters are those of :class:`SemiImplicit`; only the defaults differ:
-    ``control = "published"``, ``iterations = 1`` (one sweep per sub-step),
+    ``control = "published"``, ``iterations = 1`` (one pass per sub-step),
     ``implicit_repulsion = False``, ``tolerance = 1e-3``, ``max_sweeps = 1024``.
     """
 
     def __init__(self, dt: float, tolerance: float = 1e-3, max_sweeps: int = 1024,
-                 control: str | SweepControl = "published", implicit_repulsion: bool = False,
+                 control: str | PassControl = "published", implicit_repulsion: bool = False,
                  n_sweep: int = 1, picard_tolerance: float = 1e-6, max_picard: int = 50,
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int = 1,

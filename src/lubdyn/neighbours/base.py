@@ -1,7 +1,7 @@
 """Neighbour finders: candidate pairs within ``r_list = r_reach + skin``.
 
 A finder keeps a candidate list of pairs ``(i, j)``, ``i < j``. The list order is the
-documented Gauss-Seidel order of the semi-implicit sweep and is the same for every
+documented Gauss-Seidel order of the semi-implicit pass and is the same for every
 finder and every thread count:
 
 1. The box is cut into ``n_domains`` slabs across y (a power of two, as many as
@@ -11,7 +11,7 @@ finder and every thread count:
    the slab it was in at the build.
 2. The pairs whose two particles lie in the same slab come first, slab by slab,
    each slab's pairs in lexicographic order (neighbouring indices are
-   neighbouring particles in space, so a sweep streams through memory).
+   neighbouring particles in space, so a pass streams through memory).
 3. The pairs that join two slabs follow, greedily *edge-coloured* in
    lexicographic order (each pair takes the smallest colour used by neither of
    its particles), sorted by colour and lexicographically within a colour.
