@@ -39,7 +39,7 @@ _PHYSICAL = ("lubdyn.interactions", "lubdyn.integrators", "lubdyn.neighbours",
              "lubdyn.observables", "lubdyn.state", "lubdyn.box", "lubdyn.boundaries",
              "lubdyn.simulation", "lubdyn.geometry", "lubdyn.model", "lubdyn.units",
              "lubdyn.analysis.structure", "lubdyn.testing.reference")
-_NOT_PHYSICAL = ("lubdyn.integrators.parallel_kernels",)
+_NOT_PHYSICAL = ("lubdyn.kernels.schedule",)
 
 
 def _inherits_doc(cls, name: str) -> bool:

@@ -1,0 +1,137 @@
+"""One thread against two for the pair laws, run by the model's executor.
+
+A pair law is written once, serially; ``ForceModel`` runs it on pieces of the
+active pair list, one piece per thread (``lubdyn.kernels.schedule.PieceExecutor``).
+This times, at N >= 30,000 spheres (Lees-Edwards box, phi 0.40, rc 2.5 a):
+
+* ``law``: one evaluation of every ``pair_resistance`` law on the prepared pair
+  list (``model.refresh_resistances``), for the plugin law
+  (``powerlaw_lubrication``, its kernel compiled ``nogil=True``) and the built-in
+  ``lubrication`` (Ball-Melrose);
+* ``step``: whole semi-implicit steps (default integrator) with the plugin law,
+  where the law is re-evaluated in every Picard iteration.
+
+Thread counts are interleaved (1, 2, 1, 2, ...) over ``--repeats`` rounds; each
+round of a case restarts from the same state, so both counts do the same work.
+Medians (and all samples) [ms] and the ratio t1/t2 go to the JSON with the load
+average (the machine is shared: read the ratio with the load).
+
+    python benchmarks/threads_laws.py [OUT.json] [--n 30000] [--repeats 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numba
+
+from lubdyn.kernels.schedule import configure_threads
+from lubdyn.scene import build_simulation, load_scene
+from lubdyn.testing import example_scene
+
+LAWS = {
+    "powerlaw": {"type": "powerlaw_lubrication", "flow_index": 0.6, "crossover_rate": 0.05,
+                 "cutoff": 2.5},
+    "ball_melrose": {"type": "lubrication", "cutoff": 2.5},
+}
+REPULSION = {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000, "cutoff": 2.5}
+
+
+def _simulation(law: str, n: int):
+    d = example_scene("lees_edwards", n=n, phi=0.40,
+                      integrator={"type": "semi_implicit", "dt": 1e-3},
+                      interactions=[LAWS[law], REPULSION])
+    sim = build_simulation(load_scene(d), threads=1)
+    sim.setup()
+    sim.model.prepare(sim.state)
+    return sim
+
+
+def _set_threads(sim, t):
+    configure_threads(t, warn=False)
+    sim.model.threads = t
+
+
+def time_law(sim, threads, calls):
+    """Median ms of one evaluation of the pair laws on ``threads`` threads."""
+    _set_threads(sim, threads)
+    sim.model.refresh_resistances(sim.state)  # warm (compile, pool start)
+    out = []
+    for _ in range(calls):
+        t0 = time.perf_counter()
+        sim.model.refresh_resistances(sim.state)
+        out.append(1e3 * (time.perf_counter() - t0))
+    return statistics.median(out)
+
+
+def time_steps(sim, start, threads, steps):
+    """ms per step of ``steps`` steps from the state ``start`` on ``threads`` threads."""
+    _set_threads(sim, threads)
+    st = sim.state
+    st.positions[:] = start.positions
+    st.velocities[:] = start.velocities
+    st.omegas[:] = start.omegas
+    st.le_offset, st.time, st.step = start.le_offset, start.time, start.step
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.integrator.step(st, sim.model)
+    return 1e3 * (time.perf_counter() - t0) / steps
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", nargs="?", default=str(Path(__file__).parent
+                                                  / "results_threads_laws.json"))
+    ap.add_argument("--n", type=int, default=30000)
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--calls", type=int, default=5, help="law evaluations per sample")
+    ap.add_argument("--steps", type=int, default=2, help="steps per sample")
+    args = ap.parse_args(argv)
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        raise SystemExit("needs NUMBA_NUM_THREADS >= 2")
+    load0 = os.getloadavg()
+    cases = {}
+    for law in LAWS:
+        sim = _simulation(law, args.n)
+        samples = {1: [], 2: []}
+        for _ in range(args.repeats):
+            for t in (1, 2):
+                samples[t].append(time_law(sim, t, args.calls))
+        cases[f"law/{law}"] = {"N": sim.state.n, "pairs": int(sim.model.geometry.n),
+                               "samples_ms": samples}
+        if law == "powerlaw":
+            start = sim.state.copy()
+            for t in (1, 2):  # warm the step kernels on both counts
+                time_steps(sim, start, t, 1)
+            steps = {1: [], 2: []}
+            for _ in range(max(3, args.repeats // 2)):
+                for t in (1, 2):
+                    steps[t].append(time_steps(sim, start, t, args.steps))
+            cases["step/powerlaw"] = {"N": sim.state.n, "pairs": int(sim.model.geometry.n),
+                                      "samples_ms": steps}
+    for c in cases.values():
+        m1 = statistics.median(c["samples_ms"][1])
+        m2 = statistics.median(c["samples_ms"][2])
+        c.update(median_ms_1=m1, median_ms_2=m2, ratio_t1_over_t2=m1 / m2)
+    result = {"benchmark": "threads_laws", "cases": cases, "repeats": args.repeats,
+              "calls": args.calls, "steps": args.steps, "loadavg_start": load0,
+              "loadavg_end": os.getloadavg(), "cpu_count": os.cpu_count(),
+              "numba": numba.__version__, "threading_layer": numba.threading_layer(),
+              "python": platform.python_version(),
+              "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
+    for name, c in cases.items():
+        print(f"{name:22s} N={c['N']} pairs={c['pairs']}: 1 thread {c['median_ms_1']:.2f} ms,"
+              f" 2 threads {c['median_ms_2']:.2f} ms, ratio {c['ratio_t1_over_t2']:.2f}")
+    print("load average", load0, "->", result["loadavg_end"])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
