@@ -13,7 +13,8 @@ from lubdyn.scene import build_simulation, load_scene
 from lubdyn.testing import example_scene
 
 KERNELS = Path(lubdyn.kernels.__file__).parent
-ALLOWED = {"numpy", "numba", "os", "threading", "warnings", "concurrent", "__future__",
+ALLOWED = {"numpy", "numba", "os", "threading", "warnings", "concurrent", "collections",
+           "__future__",
            "math"}
 
 

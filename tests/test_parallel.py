@@ -174,6 +174,7 @@ def test_sweep_kernels_with_overflow_block_identical():
     colours plus an overflow block whose pairs share a particle (swept in order)."""
     from lubdyn.kernels import forces, gap_limit, pair_pass
     from lubdyn.kernels.neighbours import colour_pairs
+    from lubdyn.kernels.records import Bodies, PairArrays, PairCoefficients, as_record
 
     rng = np.random.default_rng(5)
     npart = 301
@@ -207,15 +208,17 @@ def test_sweep_kernels_with_overflow_block_identical():
             vt = vel0.copy()
             imp_t = np.zeros((n, 3))
             for _ in range(3):
-                rot = (n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, kst, 1e-3, 1e-3)
-                tail = (v, w, inv_m, inv_i, accumulate, imp, gap, 0.5e3, iterate, store)
-                trans = (pi, pj, e, shift, sq, sh, f, kst, 1e-3, 1e-3, vt, inv_m, accumulate,
-                         imp_t, gap, 0.5e3, iterate, store_t)
+                pairs = as_record(PairArrays(pi, pj, e, r, ai, aj, shift, gap))
+                coef = as_record(PairCoefficients(sq, sh, pu, tw, f, kst))
+                rot = (pairs, coef, as_record(Bodies(v, w, inv_m, inv_i)), 1e-3, 1e-3, 0.5e3,
+                       iterate, accumulate, imp, store)
+                trans = (pairs, coef, as_record(Bodies(vt, vt, inv_m, inv_m)), 1e-3, 1e-3,
+                         0.5e3, iterate, accumulate, imp_t, store_t)
                 if par:
-                    pair_pass.pass_pairs_rot_parallel(3, offsets, 0, 1, *rot[1:], *tail)
+                    pair_pass.pass_pairs_rot_parallel(3, offsets, 0, 1, *rot)
                     pair_pass.pass_pairs_trans_parallel(3, offsets, 0, 1, *trans)
                 else:
-                    pair_pass.pass_pairs_rot(*rot, *tail)
+                    pair_pass.pass_pairs_rot(n, *rot)
                     pair_pass.pass_pairs_trans(n, *trans)
             bound = np.full(1, np.inf)
             c = (gap_limit.project_gap_limits_parallel(3, offsets, 0, 1, pi, pj, e, shift, gap, v,

@@ -37,30 +37,25 @@ def one_pass(model, state, gn, wn, coff, v, w, h, lookahead, accumulate, imp, wi
     """
     g = model.geometry
     res, frc = model.res, model.forces
-    inv_m = state.inv_m
-    if gn and coff is not None:
-        nt, mb = model.threads, model.parallel_min_block
-        if w is not None:
-            pass_pairs_rot_parallel(nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.r, g.ai, g.aj,
-                                    g.shift, res.squeeze, res.shear, res.pump, res.twist,
-                                    frc.force, frc.stiffness, lookahead, h, v, w, inv_m,
-                                    state.inv_i, accumulate, imp, g.s, lim, relax, store)
+    if gn:
+        # the records of lubdyn.kernels.records, built as plain tuples (fields in order)
+        pairs = (g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, g.s)                 # PairArrays
+        coef = (res.squeeze, res.shear, res.pump, res.twist, frc.force,
+                frc.stiffness)                                                   # PairCoefficients
+        # without rotation the angular fields are not read: any (N, 3) / (N,) arrays
+        bodies = ((v, w, state.inv_m, state.inv_i) if w is not None else
+                  (v, v, state.inv_m, state.inv_m))                              # Bodies
+        run = pass_pairs_rot if w is not None else pass_pairs_trans
+        if coff is not None:
+            run = pass_pairs_rot_parallel if w is not None else pass_pairs_trans_parallel
+            run(model.threads, coff, g.n_domains, model.parallel_min_block, pairs, coef,
+                bodies, lookahead, h, lim, relax, accumulate, imp, store)
         else:
-            pass_pairs_trans_parallel(nt, coff, g.n_domains, mb, g.i, g.j, g.e, g.shift,
-                                      res.squeeze, res.shear, frc.force, frc.stiffness,
-                                      lookahead, h, v, inv_m, accumulate, imp, g.s, lim, relax,
-                                      store)
-    elif gn:
-        if w is not None:
-            pass_pairs_rot(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, res.squeeze, res.shear,
-                           res.pump, res.twist, frc.force, frc.stiffness, lookahead, h, v, w,
-                           inv_m, state.inv_i, accumulate, imp, g.s, lim, relax, store)
-        else:
-            pass_pairs_trans(gn, g.i, g.j, g.e, g.shift, res.squeeze, res.shear, frc.force,
-                             frc.stiffness, lookahead, h, v, inv_m, accumulate, imp, g.s, lim,
-                             relax, store)
+            run(gn, pairs, coef, bodies, lookahead, h, lim, relax, accumulate, imp, store)
     if wn:
         wl = model.walls
-        pass_walls(wn, wl.p, wl.wall, wl.nz, model.wres.normal, model.wres.tangential,
-                   model.wforces.force, model.wforces.stiffness, lookahead, h, v, inv_m,
-                   model.vwall, accumulate, wimp, wl.h, lim, relax, wstore)
+        pass_walls(wn, (wl.p, wl.wall, wl.nz, wl.h),                            # WallArrays
+                   (model.wres.normal, model.wres.tangential, model.wforces.force,
+                    model.wforces.stiffness),                                    # WallCoefficients
+                   v, state.inv_m, model.vwall, lookahead, h, lim, relax, accumulate, wimp,
+                   wstore)

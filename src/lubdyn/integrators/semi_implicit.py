@@ -83,6 +83,13 @@ class SemiImplicit(Integrator):
     gap_limit : largest fraction of a gap (pair or wall) that may close within one
         step (default 0.5; 0 switches the limiter off). See
         :mod:`lubdyn.kernels.pair_pass`.
+
+    Examples
+    --------
+    >>> from lubdyn.integrators import SemiImplicit
+    >>> si = SemiImplicit(dt=1e-3)          # dt [time]
+    >>> si.control.name, si.iterations, si.relaxation, si.gap_limit
+    ('fixed', 30, 1.4, 0.5)
     """
 
     #: Gauss-Seidel iterations of the default (fixed-control) iterated step

@@ -26,9 +26,17 @@ from .semi_implicit import SemiImplicit
 class SemiImplicitPaper(SemiImplicit):
     """The paper's sub-stepped semi-implicit scheme with its published pass control.
 
-    Parameters are those of :class:`SemiImplicit`; only the defaults differ:
-    ``control = "published"``, ``iterations = 1`` (one pass per sub-step),
-    ``implicit_repulsion = False``, ``tolerance = 1e-3``, ``max_sweeps = 1024``.
+    Parameters are those of :class:`SemiImplicit` (``dt`` [time], ``tolerance``
+    [dimensionless], ...); only the defaults differ: ``control = "published"``,
+    ``iterations = 1`` (one pass per sub-step), ``implicit_repulsion = False``,
+    ``tolerance = 1e-3``, ``max_sweeps = 1024``.
+
+    Examples
+    --------
+    >>> from lubdyn.integrators import SemiImplicitPaper
+    >>> paper = SemiImplicitPaper(dt=1e-4)   # dt [time]
+    >>> paper.control.name, paper.iterations, paper.implicit_repulsion
+    ('published', 1, False)
     """
 
     def __init__(self, dt: float, tolerance: float = 1e-3, max_sweeps: int = 1024,

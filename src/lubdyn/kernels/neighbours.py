@@ -25,6 +25,17 @@ from .schedule import piece
 
 @nb.njit(cache=True)
 def max_displacement_sq(pos, ref, lx, ly, lz, periodic_z):
+    """Largest squared minimum-image displacement [length^2] of the positions
+    ``pos`` from ``ref`` (box lengths ``lx, ly, lz`` [length]; z periodic if
+    ``periodic_z``): the neighbour list's rebuild test.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pos, ref = np.array([[0.1, 0.0, 0.0]]), np.array([[9.9, 0.0, 0.0]])
+    >>> round(float(max_displacement_sq(pos, ref, 10.0, 10.0, 10.0, True)), 12)
+    0.04
+    """
     m = 0.0
     for p in range(pos.shape[0]):
         dx = pos[p, 0] - ref[p, 0]
@@ -60,7 +71,17 @@ def max_displacement_sq_parallel(nt, pos, ref, lx, ly, lz, periodic_z):
 def colour_pairs(pi, pj, n, npart):
     """Greedy edge colouring in list order; returns (order, colour_offsets).
 
-    Colour 256, if present, is an overflow block whose pairs may share particles.
+    Pair ``k`` joins particles ``pi[k]`` and ``pj[k]`` (of ``npart``); each pair
+    takes the smallest colour neither particle has yet, so pairs of one colour
+    share no particle (indices only: dimensionless). Colour 256, if present, is an
+    overflow block whose pairs may share particles.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> order, offsets = colour_pairs(np.array([0, 1, 0]), np.array([1, 2, 2]), 3, 3)
+    >>> order.tolist(), offsets.tolist()     # a triangle needs three colours
+    ([0, 1, 2], [0, 1, 2, 3])
     """
     col = np.empty(n, np.int64)
     nwords = 1
@@ -108,10 +129,19 @@ def colour_pairs(pi, pj, n, npart):
 def order_pairs(pi, pj, n, npart, y, ly, ndom):
     """The list order of the module docstring; returns (order, block_offsets).
 
-    ``y``: the particles' y coordinates, ``ly`` the box length in y, ``ndom`` the
-    number of slabs. ``block_offsets`` has ``ndom + 1 + n_colours`` entries; a
-    cross-slab colour 256, if present, is an overflow block whose pairs may share
-    particles.
+    ``y``: the particles' y coordinates [length], ``ly`` the box length in y
+    [length], ``ndom`` the number of slabs. ``block_offsets`` has
+    ``ndom + 1 + n_colours`` entries; a cross-slab colour 256, if present, is an
+    overflow block whose pairs may share particles.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y = np.array([1.0, 2.0, 6.0, 7.0])     # two slabs of a box 10 long in y
+    >>> order, offsets = order_pairs(np.array([0, 1, 2]), np.array([1, 2, 3]), 3, 4,
+    ...                              y, 10.0, 2)
+    >>> order.tolist(), offsets.tolist()    # slab pairs first, then the cross pair
+    ([0, 2, 1], [0, 1, 2, 3])
     """
     if ndom <= 1:
         order = np.arange(n)

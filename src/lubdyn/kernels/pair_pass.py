@@ -45,7 +45,9 @@ so momentum stays conserved. It never acts in resolved runs (the
 ``limited_pairs`` diagnostic counts it).
 
 One *pass* (:func:`pass_pairs_rot`, :func:`pass_pairs_trans`, :func:`pass_walls`)
-visits the pairs once in list order (Gauss-Seidel); the ``*_parallel`` variants run
+visits the pairs once in list order (Gauss-Seidel); the kernels take the pairs,
+their coefficients and the particles as the typed records of
+:mod:`lubdyn.kernels.records`; the ``*_parallel`` variants run
 the same pass in the slab-and-colour phases of :mod:`lubdyn.kernels.schedule`, bit
 for bit. Each serial kernel has a plain NumPy reference in
 :mod:`lubdyn.testing.reference` used by the tests.
@@ -55,17 +57,23 @@ from __future__ import annotations
 
 import numba as nb
 
+from .records import coefficients_slice, pairs_slice
 from .schedule import schedule
 
 
 @nb.njit(cache=True)
-def pass_pairs_rot(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, kst, lookahead, h,
-                    vel, omg, inv_m, inv_i, accumulate, imp, gap, limit, relax, store):
+def pass_pairs_rot(n, pairs, coef, bodies, lookahead, h, limit, relax, accumulate, imp, store):
     """One Gauss-Seidel pass over the first ``n`` pairs, in order, with rotation.
 
-    ``shift[k]`` is the x-velocity of j's Lees-Edwards image relative to j.
-    Velocities ``vel`` and angular velocities ``omg`` are updated in place. With
-    ``accumulate`` the impulse ``h F_i`` of each pair is added to ``imp[k]``.
+    ``pairs`` (:class:`~lubdyn.kernels.records.PairArrays`), ``coef``
+    (:class:`~lubdyn.kernels.records.PairCoefficients`) and ``bodies``
+    (:class:`~lubdyn.kernels.records.Bodies`) are the typed records of the pair
+    list, its coefficients and the particles; ``h`` is the sub-step [time],
+    ``lookahead`` the linearisation time of the central force [time], ``limit``
+    the gap limiter's rate [1/time] (0: off). ``shift[k]`` is the x-velocity of
+    j's Lees-Edwards image relative to j. Velocities ``vel`` and angular
+    velocities ``omg`` are updated in place. With ``accumulate`` the impulse
+    ``h F_i`` of each pair is added to ``imp[k]``.
 
     With ``relax`` non-zero the pass is one block Gauss-Seidel iteration on the
     coupled backward-Euler system: each pair first takes back the impulses it applied in
@@ -78,6 +86,9 @@ def pass_pairs_rot(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, kst, looka
     ``old + omega (new - old)``; the fixed point is the same for 0 < omega < 2).
     ``relax = 0`` is the single pass of the paper (no store).
     """
+    pi, pj, e, r, ai, aj, shift, gap = pairs
+    sq, sh, pu, tw, f, kst = coef
+    vel, omg, inv_m, inv_i = bodies
     for k in range(n):
         i = pi[k]
         j = pj[k]
@@ -212,10 +223,14 @@ def pass_pairs_rot(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, kst, looka
 
 
 @nb.njit(cache=True)
-def pass_pairs_trans(n, pi, pj, e, shift, sq, sh, f, kst, lookahead, h, vel, inv_m,
-                      accumulate, imp, gap, limit, relax, store):
+def pass_pairs_trans(n, pairs, coef, bodies, lookahead, h, limit, relax, accumulate, imp,
+                     store):
     """One pass without rotation: squeeze and shear act on the relative velocity
-    (``relax``/``store`` as in :func:`pass_pairs_rot`, linear impulses only)."""
+    (records, ``relax``/``store`` as in :func:`pass_pairs_rot`, linear impulses
+    only; the fields ``r, ai, aj``, ``pump, twist``, ``omg, inv_i`` are not read)."""
+    pi, pj, e, _r, _ai, _aj, shift, gap = pairs
+    sq, sh, _pu, _tw, f, kst = coef
+    vel, _omg, inv_m, _inv_i = bodies
     for k in range(n):
         i = pi[k]
         j = pj[k]
@@ -265,14 +280,19 @@ def pass_pairs_trans(n, pi, pj, e, shift, sq, sh, f, kst, lookahead, h, vel, inv
 
 
 @nb.njit(cache=True)
-def pass_walls(n, wp, ww, wnz, kn_arr, kt_arr, f, kst, lookahead, h, vel, inv_m, vwall,
-                accumulate, wall_imp, gap, limit, relax, store):
-    """One pass over particle-wall pairs; ``vwall[w]`` is the velocity of wall w.
+def pass_walls(n, walls, coef, vel, inv_m, vwall, lookahead, h, limit, relax, accumulate,
+               wall_imp, store):
+    """One pass over particle-wall pairs (``walls``:
+    :class:`~lubdyn.kernels.records.WallArrays`, ``coef``:
+    :class:`~lubdyn.kernels.records.WallCoefficients`); ``vwall[w]`` is the
+    velocity of wall w [length/time].
 
     The wall is not moved by the reaction (prescribed velocity); with
     ``accumulate`` the impulse on each wall (minus that on the particle) is summed
     into ``wall_imp[w]``.
     """
+    wp, ww, wnz, gap = walls
+    kn_arr, kt_arr, f, kst = coef
     for k in range(n):
         p = wp[k]
         w = ww[k]
@@ -319,49 +339,45 @@ def pass_walls(n, wp, ww, wnz, kn_arr, kt_arr, f, kst, lookahead, h, vel, inv_m,
 
 
 @nb.njit(parallel=True, cache=True)
-def pass_pairs_rot_parallel(nt, offsets, ndom, min_block, pi, pj, e, r, ai, aj, shift, sq,
-                             sh, pu, tw, f, kst, lookahead, h, vel, omg, inv_m, inv_i,
-                             accumulate, imp, gap, limit, relax, store):
-    """:func:`~lubdyn.kernels.pair_pass.pass_pairs_rot` over the active
-    pairs (``offsets``: active block offsets, the first ``ndom`` blocks slabs), in
-    the phases of :func:`~lubdyn.kernels.schedule.schedule`."""
+def pass_pairs_rot_parallel(nt, offsets, ndom, min_block, pairs, coef, bodies, lookahead, h,
+                            limit, relax, accumulate, imp, store):
+    """:func:`pass_pairs_rot` over the active pairs (``offsets``: active block
+    offsets, the first ``ndom`` blocks slabs), in the phases of
+    :func:`~lubdyn.kernels.schedule.schedule`: bit for bit the serial pass."""
     ranges, serial = schedule(offsets, ndom, min_block, nt)
     for q in range(ranges.shape[0]):
         if serial[q]:  # no parallel region for a short or serial block
             a = ranges[q, 0, 0]
             b = ranges[q, 0, 1]
-            pass_pairs_rot(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
-                            shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
-                            kst[a:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
-                            imp[a:b], gap[a:b], limit, relax, store[a:b])
+            pass_pairs_rot(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
+                           bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
+                           store[a:b])
             continue
         for t in nb.prange(nt):
             a = ranges[q, t, 0]
             b = ranges[q, t, 1]
-            pass_pairs_rot(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
-                            shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
-                            kst[a:b], lookahead, h, vel, omg, inv_m, inv_i, accumulate,
-                            imp[a:b], gap[a:b], limit, relax, store[a:b])
+            pass_pairs_rot(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
+                           bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
+                           store[a:b])
 
 
 @nb.njit(parallel=True, cache=True)
-def pass_pairs_trans_parallel(nt, offsets, ndom, min_block, pi, pj, e, shift, sq, sh, f,
-                               kst, lookahead, h, vel, inv_m, accumulate, imp, gap, limit,
-                               relax, store):
-    """:func:`~lubdyn.kernels.pair_pass.pass_pairs_trans` in the phases of
-    :func:`~lubdyn.kernels.schedule.schedule`."""
+def pass_pairs_trans_parallel(nt, offsets, ndom, min_block, pairs, coef, bodies, lookahead, h,
+                              limit, relax, accumulate, imp, store):
+    """:func:`pass_pairs_trans` in the phases of
+    :func:`~lubdyn.kernels.schedule.schedule`: bit for bit the serial pass."""
     ranges, serial = schedule(offsets, ndom, min_block, nt)
     for q in range(ranges.shape[0]):
         if serial[q]:  # no parallel region for a short or serial block
             a = ranges[q, 0, 0]
             b = ranges[q, 0, 1]
-            pass_pairs_trans(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b],
-                              sh[a:b], f[a:b], kst[a:b], lookahead, h, vel, inv_m,
-                              accumulate, imp[a:b], gap[a:b], limit, relax, store[a:b])
+            pass_pairs_trans(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
+                             bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
+                             store[a:b])
             continue
         for t in nb.prange(nt):
             a = ranges[q, t, 0]
             b = ranges[q, t, 1]
-            pass_pairs_trans(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b], sq[a:b],
-                              sh[a:b], f[a:b], kst[a:b], lookahead, h, vel, inv_m,
-                              accumulate, imp[a:b], gap[a:b], limit, relax, store[a:b])
+            pass_pairs_trans(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
+                             bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
+                             store[a:b])

@@ -61,7 +61,14 @@ DEFAULT_DOMAIN_WIDTH = 8.0
 def domain_count(ly: float, reach: float, width: float = DEFAULT_DOMAIN_WIDTH,
                  max_domains: int = MAX_DOMAINS) -> int:
     """Slabs across y: the largest power of two ``k <= max_domains`` with
-    ``ly / k >= width * reach`` (at least 1)."""
+    ``ly / k >= width * reach`` (at least 1); ``ly`` and ``reach`` [length],
+    ``width`` [reach].
+
+    Examples
+    --------
+    >>> domain_count(100.0, 3.0)     # 100/4 = 25 >= 8 * 3, 100/8 = 12.5 is not
+    4
+    """
     k = 1
     while 2 * k <= max_domains and reach > 0 and ly / (2 * k) >= width * reach:
         k *= 2
