@@ -13,8 +13,11 @@ This times, at N >= 30,000 spheres (Lees-Edwards box, phi 0.40, rc 2.5 a):
 
 Thread counts are interleaved (1, 2, 1, 2, ...) over ``--repeats`` rounds; each
 round of a case restarts from the same state, so both counts do the same work.
-Medians (and all samples) [ms] and the ratio t1/t2 go to the JSON with the load
-average (the machine is shared: read the ratio with the load).
+Medians (and all samples) of wall and process CPU time [ms], the ratio t1/t2 and
+the cores the process used (CPU / wall) go to the JSON with the load average. A
+speed-up needs the second core: on a machine shared by other jobs (or sessions
+scheduled fairly by group) the process may get less than one core, and the ratio
+stays near 1 whatever the code does; read it with ``cores_used``.
 
     python benchmarks/threads_laws.py [OUT.json] [--n 30000] [--repeats 7]
 """
@@ -62,12 +65,13 @@ def time_law(sim, threads, calls):
     """Median ms of one evaluation of the pair laws on ``threads`` threads."""
     _set_threads(sim, threads)
     sim.model.refresh_resistances(sim.state)  # warm (compile, pool start)
-    out = []
+    out, cpu = [], []
     for _ in range(calls):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sim.model.refresh_resistances(sim.state)
         out.append(1e3 * (time.perf_counter() - t0))
-    return statistics.median(out)
+        cpu.append(1e3 * (time.process_time() - c0))
+    return statistics.median(out), statistics.median(cpu)
 
 
 def time_steps(sim, start, threads, steps):
@@ -78,10 +82,18 @@ def time_steps(sim, start, threads, steps):
     st.velocities[:] = start.velocities
     st.omegas[:] = start.omegas
     st.le_offset, st.time, st.step = start.le_offset, start.time, start.step
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(steps):
         sim.integrator.step(st, sim.model)
-    return 1e3 * (time.perf_counter() - t0) / steps
+    return (1e3 * (time.perf_counter() - t0) / steps,
+            1e3 * (time.process_time() - c0) / steps)
+
+
+def _autogroup():
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip()
+    except OSError:
+        return None
 
 
 def main(argv=None) -> int:
@@ -99,36 +111,46 @@ def main(argv=None) -> int:
     cases = {}
     for law in LAWS:
         sim = _simulation(law, args.n)
-        samples = {1: [], 2: []}
+        samples, cpu = {1: [], 2: []}, {1: [], 2: []}
         for _ in range(args.repeats):
             for t in (1, 2):
-                samples[t].append(time_law(sim, t, args.calls))
+                w, c = time_law(sim, t, args.calls)
+                samples[t].append(w)
+                cpu[t].append(c)
         cases[f"law/{law}"] = {"N": sim.state.n, "pairs": int(sim.model.geometry.n),
-                               "samples_ms": samples}
+                               "samples_ms": samples, "cpu_ms": cpu}
         if law == "powerlaw":
             start = sim.state.copy()
             for t in (1, 2):  # warm the step kernels on both counts
                 time_steps(sim, start, t, 1)
-            steps = {1: [], 2: []}
+            steps, cpu = {1: [], 2: []}, {1: [], 2: []}
             for _ in range(max(3, args.repeats // 2)):
                 for t in (1, 2):
-                    steps[t].append(time_steps(sim, start, t, args.steps))
+                    w, c = time_steps(sim, start, t, args.steps)
+                    steps[t].append(w)
+                    cpu[t].append(c)
             cases["step/powerlaw"] = {"N": sim.state.n, "pairs": int(sim.model.geometry.n),
-                                      "samples_ms": steps}
+                                      "samples_ms": steps, "cpu_ms": cpu}
     for c in cases.values():
         m1 = statistics.median(c["samples_ms"][1])
         m2 = statistics.median(c["samples_ms"][2])
-        c.update(median_ms_1=m1, median_ms_2=m2, ratio_t1_over_t2=m1 / m2)
+        # CPU the process got per wall second: a speed-up needs more than one core
+        share = {t: statistics.median(c["cpu_ms"][t]) / statistics.median(c["samples_ms"][t])
+                 for t in (1, 2)}
+        c.update(median_ms_1=m1, median_ms_2=m2, ratio_t1_over_t2=m1 / m2,
+                 cores_used_1=share[1], cores_used_2=share[2])
     result = {"benchmark": "threads_laws", "cases": cases, "repeats": args.repeats,
               "calls": args.calls, "steps": args.steps, "loadavg_start": load0,
               "loadavg_end": os.getloadavg(), "cpu_count": os.cpu_count(),
               "numba": numba.__version__, "threading_layer": numba.threading_layer(),
               "python": platform.python_version(),
+              "sched_autogroup": _autogroup(),
               "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
     for name, c in cases.items():
         print(f"{name:22s} N={c['N']} pairs={c['pairs']}: 1 thread {c['median_ms_1']:.2f} ms,"
-              f" 2 threads {c['median_ms_2']:.2f} ms, ratio {c['ratio_t1_over_t2']:.2f}")
+              f" 2 threads {c['median_ms_2']:.2f} ms, ratio {c['ratio_t1_over_t2']:.2f}"
+              f" (cores used {c['cores_used_1']:.2f} / {c['cores_used_2']:.2f})")
     print("load average", load0, "->", result["loadavg_end"])
     return 0
 
