@@ -24,8 +24,12 @@ __all__ = [
 
 def __getattr__(name):
     # lazily expose the scene layer (it imports the whole package)
-    if name in ("load_scene", "build_simulation", "Scene", "run_scene"):
+    if name in ("load_scene", "build_simulation", "Scene"):
         from . import scene
 
         return getattr(scene, name)
+    if name == "run_scene":
+        from .runner import run_scene
+
+        return run_scene
     raise AttributeError(name)

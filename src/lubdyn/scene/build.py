@@ -7,6 +7,8 @@ walls only for ``boundary = "walls"``, angular velocities only with
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from ..boundaries import LeesEdwards, Walls
@@ -16,6 +18,7 @@ from ..packing import generate_packing, random_velocities_linear_profile, spatia
 from ..simulation import Simulation
 from ..state import State
 from .load import Scene, load_scene
+from .resolved import components_key
 
 
 def _make(kind: str, table: dict, field: str):
@@ -35,6 +38,11 @@ def build_components(scene: Scene) -> dict:
     a :class:`~lubdyn.boundaries.Walls`, a :class:`~lubdyn.boundaries.LeesEdwards`
     (both with the shear rate [1/time]) or None.
 
+    Each component is constructed once: :func:`~lubdyn.scene.load_scene` builds
+    them while it checks the scene, and every call here returns independent copies
+    of those (the scene itself is not changed). A scene whose component tables were
+    edited after loading gets components built afresh from its tables.
+
     Examples
     --------
     >>> from lubdyn.scene import build_components, load_scene
@@ -48,39 +56,62 @@ def build_components(scene: Scene) -> dict:
     r = scene.resolved
     boundary = {"walls": lambda g: Walls(g), "lees_edwards": lambda g: LeesEdwards(g),
                 "none": lambda g: None}[scene.boundary](scene.shear_rate)
-    return {
-        "interactions": [_make("interactions", t, f"interactions[{k}]")
-                         for k, t in enumerate(r["interactions"])],
-        "integrator": _make("integrators", r["integrator"], "integrator"),
-        "neighbours": _make("neighbours", r["neighbours"], "neighbours"),
-        "observables": [_make("observables", t, f"observables[{k}]")
-                        for k, t in enumerate(r["observables"])],
-        "boundary": boundary,
-    }
+    proto = scene._prototypes
+    if proto is not None and proto[0] == components_key(r):
+        comps = copy.deepcopy(proto[1])
+    else:
+        comps = {
+            "interactions": [_make("interactions", t, f"interactions[{k}]")
+                             for k, t in enumerate(r["interactions"])],
+            "integrator": _make("integrators", r["integrator"], "integrator"),
+            "neighbours": _make("neighbours", r["neighbours"], "neighbours"),
+            "observables": [_make("observables", t, f"observables[{k}]")
+                            for k, t in enumerate(r["observables"])],
+        }
+    comps["boundary"] = boundary
+    return comps
+
+
+def initial_particles(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """``(positions, radii)`` of the initial state [length]: those the scene gives,
+    or the random packing it asks for (generated here, from the scene's seed).
+
+    Particles lubdyn places are numbered in spatial order (cache-friendly), their
+    radii with them; radii the scene lists one by one keep their order. The scene
+    is not changed: the reordered radii are new arrays.
+
+    Examples
+    --------
+    >>> from lubdyn.scene import load_scene
+    >>> from lubdyn.scene.build import initial_particles
+    >>> scene = load_scene({"box": {"size": 10, "boundary": "none"},
+    ...                     "particles": {"n": 4, "seed": 1},
+    ...                     "integrator": {"type": "euler", "dt": 0.01}})
+    >>> pos, radii = initial_particles(scene)
+    >>> pos.shape, radii.tolist()
+    ((4, 3), [1.0, 1.0, 1.0, 1.0])
+    """
+    radii = scene.arrays["radii"]
+    if "positions" in scene.arrays:
+        return scene.arrays["positions"], radii
+    p = scene.resolved["particles"]
+    kwargs = {}
+    if "wall_gap" in p:
+        kwargs["wall_gap"] = p["wall_gap"]
+    if "max_iter" in p:
+        kwargs["max_iter"] = p["max_iter"]
+    pos = generate_packing(scene.box, radii=radii, min_gap=p["min_gap"], seed=p["seed"],
+                           **kwargs)
+    if "size_distribution" in p or np.all(radii == radii[0]):
+        order = spatial_order(pos, scene.box.lengths, 2.0 * float(radii.max()))
+        pos, radii = pos[order], radii[order]
+    return pos, radii
 
 
 def scene_positions(scene: Scene) -> np.ndarray:
-    """Positions given by the scene, or the (cached) random packing it asks for."""
-    if "positions" in scene.arrays:
-        return scene.arrays["positions"]
-    if scene._packing is None:
-        p = scene.resolved["particles"]
-        kwargs = {}
-        if "wall_gap" in p:
-            kwargs["wall_gap"] = p["wall_gap"]
-        if "max_iter" in p:
-            kwargs["max_iter"] = p["max_iter"]
-        radii = scene.arrays["radii"]
-        pos = generate_packing(scene.box, radii=radii, min_gap=p["min_gap"], seed=p["seed"],
-                               **kwargs)
-        if "size_distribution" in p or np.all(radii == radii[0]):
-            # lubdyn numbers the particles it places: in spatial order (cache-friendly);
-            # radii the scene lists one by one keep their order
-            order = spatial_order(pos, scene.box.lengths, 2.0 * float(radii.max()))
-            pos = pos[order]
-            scene.arrays["radii"] = radii[order]
-        scene._packing = pos
-    return scene._packing
+    """Positions given by the scene, or the random packing it asks for (see
+    :func:`initial_particles`)."""
+    return initial_particles(scene)[0]
 
 
 def build_state(scene: Scene) -> State:
@@ -102,8 +133,7 @@ def build_state(scene: Scene) -> State:
     """
     p = scene.resolved["particles"]
     box = scene.box
-    pos = scene_positions(scene)
-    radii = scene.arrays["radii"]
+    pos, radii = initial_particles(scene)
     if "velocities" in scene.arrays:
         vel = scene.arrays["velocities"]
     elif p.get("initial_velocity", "linear") == "linear" and scene.shear_rate:
