@@ -197,16 +197,16 @@ ERRNOS = [errno.ENOSPC, errno.EROFS, errno.EACCES, errno.EIO, errno.EDQUOT, errn
 
 def _writers():
     from lubdyn import runner
-    from lubdyn.io import atomic, plots, table, trajectory
+    from lubdyn.io import atomic, plots, sim_checkpoint, summary, table, trajectory
 
     return {
         "samples": (table.SampleTable, "append"),
         "table_create": (table, "atomic_write_text"),
-        "checkpoint": (runner, "save_checkpoint"),
+        "checkpoint": (sim_checkpoint, "save_checkpoint"),
         "trajectory": (trajectory.TrajectoryWriter, "write"),
         "plots": (plots, "_save"),
         "final_state": (runner, "save_state"),
-        "summary": (runner, "atomic_write_json"),
+        "summary": (summary, "atomic_write_json"),
         "atomic_any": (atomic, "_commit"),   # every atomic replacement of a file
         "parquet": (table, "atomic_path"),
     }

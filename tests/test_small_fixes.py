@@ -52,9 +52,10 @@ def test_pyarrow_is_a_default_dependency():
 
 
 def test_parquet_not_claimed_when_not_written(tmp_path, monkeypatch):
-    from lubdyn import runner
+    from lubdyn.io import writers
 
-    monkeypatch.setattr(runner, "export_parquet", lambda *a: False)  # as without pyarrow
+    # the runner writes the Parquet copy with the public TableWriter
+    monkeypatch.setattr(writers, "export_parquet", lambda *a: False)  # as without pyarrow
     scene = write_scene(tmp_path / "s.toml", tiny_scene(run={"steps": 20},
                                                         output={"plots": False}))
     s = run_scene(scene, tmp_path / "o", progress=False)

@@ -86,15 +86,15 @@ def fail_after(monkeypatch, owner, name, calls: int, code: int = errno.ENOSPC):
 
 def _targets():
     from lubdyn import runner
-    from lubdyn.io import plots, table, trajectory
+    from lubdyn.io import plots, sim_checkpoint, summary, table, trajectory
 
     return {
         "samples": (table.SampleTable, "append", 2, "observables.csv"),
-        "checkpoint": (runner, "save_checkpoint", 1, "checkpoint.npz"),
+        "checkpoint": (sim_checkpoint, "save_checkpoint", 1, "checkpoint.npz"),
         "trajectory": (trajectory.TrajectoryWriter, "write", 2, "trajectory.gsd"),
         "plots": (plots, "plot_observables", 0, "observables.png"),
         "final state": (runner, "save_state", 0, "final_state.npz"),
-        "summary": (runner, "atomic_write_json", 0, "summary.json"),
+        "summary": (summary, "atomic_write_json", 0, "summary.json"),
     }
 
 
@@ -132,9 +132,10 @@ def test_write_failure_then_resume(reference, tmp_path, capsys, monkeypatch, wha
 
 def test_python_api_raises_output_error(reference, tmp_path, monkeypatch):
     from lubdyn import runner
+    from lubdyn.io import sim_checkpoint
 
     scene, _ = reference
-    fail_after(monkeypatch, runner, "save_checkpoint", 1)
+    fail_after(monkeypatch, sim_checkpoint, "save_checkpoint", 1)
     with pytest.raises(OutputError) as info:
         runner.run_scene(scene, tmp_path / "o", progress=False)
     exc = info.value
@@ -144,10 +145,10 @@ def test_python_api_raises_output_error(reference, tmp_path, monkeypatch):
 
 
 def test_no_checkpoint_at_all_says_start_again(reference, tmp_path, capsys, monkeypatch):
-    from lubdyn import runner
+    from lubdyn.io import sim_checkpoint
 
     scene, _ = reference
-    fail_after(monkeypatch, runner, "save_checkpoint", 0)
+    fail_after(monkeypatch, sim_checkpoint, "save_checkpoint", 0)
     rc = main(["run", str(scene), "--out", str(tmp_path / "o"), "--no-progress"])
     text = one_paragraph(capsys.readouterr().err)
     assert rc == 4 and "--force" in text and "start again" in text

@@ -1,61 +1,33 @@
-"""Pieces of :mod:`lubdyn.runner`: flattening nested state for checkpoints, the
-neighbour-list reference, and the callbacks a run installs (progress bar, trajectory
-frames, periodic checkpoints, the stop check at every step boundary).
+"""Pieces of :mod:`lubdyn.runner`: the scene key of a checkpoint, and the callbacks a
+run installs besides the writers of :mod:`lubdyn.io` (the progress bar and the stop
+check at every step boundary).
 
-Every callback that writes a file turns a system error (:class:`OSError`: disk full,
-read-only file system, ...) into an :class:`~lubdyn.errors.OutputError` that names
-the output, so that the runner can stop cleanly and say what is missing.
+The helpers that flatten nested state for checkpoints and save and restore the
+neighbour list live in :mod:`lubdyn.io.sim_checkpoint`; their old names here stay
+importable.
 """
 
 from __future__ import annotations
 
-import datetime as _dt
 import hashlib
 import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from .errors import OutputError
-from .io import TrajectoryWriter
+from .io.sim_checkpoint import (  # noqa: F401 (the old names of these helpers)
+    _flatten,
+    _neighbour_reference,
+    _restore_neighbour_list,
+    _unflatten,
+)
+from .io.summary import _now, _numba_version  # noqa: F401
 from .simulation import Callback
 
 
 class _Stop(Exception):
     """Raised by the stop check at a step boundary."""
-
-
-def _flatten(d: dict, prefix: str, arrays: dict, meta: dict) -> None:
-    """Split a nested state dict into npz arrays (ndarrays) and JSON meta (the rest)."""
-    for k, v in d.items():
-        key = f"{prefix}.{k}"
-        if isinstance(v, dict):
-            meta.setdefault("__dicts__", []).append(key)
-            _flatten(v, key, arrays, meta)
-        elif isinstance(v, np.ndarray):
-            arrays[key] = v
-        else:
-            meta[key] = v.item() if isinstance(v, np.generic) else v
-
-
-def _unflatten(prefix: str, arrays: dict, meta: dict) -> dict:
-    out: dict = {}
-    items = [(k, v) for k, v in arrays.items() if k.startswith(prefix + ".")]
-    items += [(k, v) for k, v in meta.get("values", {}).items() if k.startswith(prefix + ".")]
-    for k in meta.get("dicts", []):
-        if k.startswith(prefix + "."):
-            node = out
-            for part in k[len(prefix) + 1:].split("."):
-                node = node.setdefault(part, {})
-    for k, v in items:
-        parts = k[len(prefix) + 1:].split(".")
-        node = out
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = v
-    return out
 
 
 def _scene_key(resolved: dict) -> str:
@@ -66,19 +38,6 @@ def _scene_key(resolved: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _numba_version() -> str:
-    try:
-        import numba
-
-        return numba.__version__
-    except Exception:  # pragma: no cover
-        return "unknown"
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
 def _last(sim, column: str) -> float:
     buf = sim.buffer
     idx = buf._index.get(column)
@@ -87,37 +46,6 @@ def _last(sim, column: str) -> float:
     col = buf._data[idx, : buf.n]
     ok = np.isfinite(col)
     return float(col[ok][-1]) if ok.any() else math.nan
-
-
-def _neighbour_reference(sim):
-    """``(positions, le_offset)`` at which the neighbour list was last built, or None.
-
-    The list (which pairs, in which order) shapes the pairwise sweeps, so a resumed
-    run must start from the same list as the uninterrupted run, not from one built
-    afresh at the checkpoint."""
-    nb = getattr(sim.model, "neighbours", None)
-    ref = getattr(nb, "_ref_pos", None)
-    if not isinstance(ref, np.ndarray) or ref.shape != sim.state.positions.shape:
-        return None
-    return np.ascontiguousarray(ref), float(getattr(nb, "_ref_offset", 0.0))
-
-
-def _restore_neighbour_list(sim, arrays: dict, meta: dict) -> None:
-    """Rebuild the neighbour list at the reference positions saved in a checkpoint."""
-    ref = arrays.get("neighbours.ref_pos")
-    nb = getattr(sim.model, "neighbours", None)
-    if ref is None or nb is None or not hasattr(nb, "build") or \
-            ref.shape != sim.state.positions.shape or not sim.model.has_pairs:
-        return
-    at = sim.state.copy()
-    at.positions = np.array(ref, dtype=float)
-    at.le_offset = float(meta.get("neighbours_ref_offset", 0.0))
-    saved = meta.get("neighbours_state", {})
-    if "skin" in saved and hasattr(nb, "load_state_dict"):
-        nb.load_state_dict({"skin": saved["skin"]})  # the skin the list was built with
-    nb.build(at)
-    if saved and hasattr(nb, "load_state_dict"):
-        nb.load_state_dict(saved)
 
 
 # ---------------------------------------------------------------------------- callbacks
@@ -153,43 +81,6 @@ class _Progress(Callback):
             self(sim)
             self.bar.close()
             self.bar = None
-
-
-class _Trajectory(Callback):
-    """A frame every ``every`` steps (and the initial one for a fresh run)."""
-
-    reads_gaps = False
-
-    def __init__(self, path: Path, every: int, sim, append: bool):
-        self.every = every
-        self.path = path
-        try:
-            self.writer = TrajectoryWriter(path, sim.state.box, sim.state.radii,
-                                           mode="a" if append else "w")
-            if not append:
-                self.writer.write(sim.state)
-        except OSError as exc:
-            raise OutputError.from_os_error(exc, path, "trajectory") from None
-
-    def __call__(self, sim) -> None:
-        try:
-            self.writer.write(sim.state)
-        except OSError as exc:
-            raise OutputError.from_os_error(exc, self.path, "trajectory") from None
-
-    def close(self, sim) -> None:
-        self.writer.close()
-
-
-class _Checkpoint(Callback):
-    reads_gaps = False
-
-    def __init__(self, run, every: int):
-        self.run = run
-        self.every = every
-
-    def __call__(self, sim) -> None:
-        self.run.checkpoint()
 
 
 class _StopCheck(Callback):
