@@ -1,48 +1,68 @@
-"""The registries and the built-in components registered in them."""
+"""The built-in components, registered in the registries of :mod:`lubdyn.registry`.
+
+The registries themselves live in :mod:`lubdyn.registry`; the names ``interactions``,
+``integrators``, ``neighbours``, ``observables`` and ``REGISTRIES`` here are the same
+objects under their older names.
+
+Examples
+--------
+>>> from lubdyn.builtins import BUILTIN_NAMES
+>>> BUILTIN_NAMES["integrators"]
+('semi_implicit', 'semi_implicit_paper', 'velocity_verlet', 'euler')
+"""
 
 from __future__ import annotations
 
-from .integrators import Euler, Integrator, SemiImplicit, SemiImplicitPaper, VelocityVerlet
+from .integrators import Euler, SemiImplicit, SemiImplicitPaper, VelocityVerlet
 from .interactions import (
     BallMelroseLubrication,
     ConstantForce,
     DLVORepulsion,
-    Interaction,
     WallLubrication,
 )
 from .interactions.near_field import NearFieldLubrication
 from .interactions.near_field_wall import NearFieldWallLubrication
-from .neighbours import BruteForce, CellList, NeighbourFinder
+from .neighbours import BruteForce, CellList
 from .observables import (
     Diagnostics,
     EffectiveShearRate,
     IrvingKirkwoodStress,
     Momentum,
-    Observable,
     VelocityProfile,
     WallStress,
 )
-from .registry import Registry
+from .registry import (
+    REGISTRIES,
+    integrator_registry,
+    interaction_registry,
+    neighbour_registry,
+    observable_registry,
+)
 
-interactions = Registry("interactions", Interaction, "lubdyn.interactions")
-integrators = Registry("integrators", Integrator, "lubdyn.integrators")
-neighbours = Registry("neighbours", NeighbourFinder, "lubdyn.neighbours")
-observables = Registry("observables", Observable, "lubdyn.observables")
+# the older names of the registries
+interactions = interaction_registry
+integrators = integrator_registry
+neighbours = neighbour_registry
+observables = observable_registry
 
-REGISTRIES = {"interactions": interactions, "integrators": integrators,
-              "neighbours": neighbours, "observables": observables}
-
-for _name, _cls in [("lubrication", BallMelroseLubrication), ("repulsion", DLVORepulsion),
-                    ("wall_lubrication", WallLubrication), ("constant_force", ConstantForce),
-                    ("lubrication_near_field", NearFieldLubrication),
-                    ("wall_lubrication_near_field", NearFieldWallLubrication)]:
-    interactions.add(_name, _cls, origin="built-in")
-for _name, _cls in [("semi_implicit", SemiImplicit), ("semi_implicit_paper", SemiImplicitPaper),
-                    ("velocity_verlet", VelocityVerlet), ("euler", Euler)]:
-    integrators.add(_name, _cls, origin="built-in")
-for _name, _cls in [("cell_list", CellList), ("brute_force", BruteForce)]:
-    neighbours.add(_name, _cls, origin="built-in")
-for _name, _cls in [("stress", IrvingKirkwoodStress), ("wall_stress", WallStress),
+_BUILTINS = {
+    "interactions": [("lubrication", BallMelroseLubrication), ("repulsion", DLVORepulsion),
+                     ("wall_lubrication", WallLubrication), ("constant_force", ConstantForce),
+                     ("lubrication_near_field", NearFieldLubrication),
+                     ("wall_lubrication_near_field", NearFieldWallLubrication)],
+    "integrators": [("semi_implicit", SemiImplicit), ("semi_implicit_paper", SemiImplicitPaper),
+                    ("velocity_verlet", VelocityVerlet), ("euler", Euler)],
+    "neighbours": [("cell_list", CellList), ("brute_force", BruteForce)],
+    "observables": [("stress", IrvingKirkwoodStress), ("wall_stress", WallStress),
                     ("shear_rate", EffectiveShearRate), ("velocity_profile", VelocityProfile),
-                    ("diagnostics", Diagnostics), ("momentum", Momentum)]:
-    observables.add(_name, _cls, origin="built-in")
+                    ("diagnostics", Diagnostics), ("momentum", Momentum)],
+}
+#: the scene names of the built-in components, by registry
+BUILTIN_NAMES = {kind: tuple(n for n, _ in entries) for kind, entries in _BUILTINS.items()}
+
+for _kind, _entries in _BUILTINS.items():
+    for _name, _cls in _entries:
+        REGISTRIES[_kind].add(_name, _cls, origin="built-in")
+
+__all__ = ["BUILTIN_NAMES", "REGISTRIES", "interactions", "integrators", "neighbours",
+           "observables"]

@@ -1,9 +1,13 @@
 """Registries of components: one type, three feeders.
 
-Each extension point (interactions, integrators, neighbour finders, observables) has
-one :class:`Registry`. It is fed by
+Each extension point has one :class:`Registry`, defined here:
+:data:`interaction_registry`, :data:`integrator_registry`,
+:data:`neighbour_registry` and :data:`observable_registry` (all four in
+:data:`REGISTRIES`; ``lubdyn.interactions``, ``lubdyn.integrators``,
+``lubdyn.neighbours`` and ``lubdyn.observables`` are the same objects under their
+older names). Each is fed by
 
-1. explicit registration of the built-ins (``lubdyn.builtins``),
+1. explicit registration of the built-ins (:mod:`lubdyn.builtins`),
 2. the :meth:`Registry.register` decorator, for classes defined in a notebook, and
 3. lazy discovery of entry points in the group ``lubdyn.<kind>``, loaded on first use.
 
@@ -20,6 +24,10 @@ from importlib.metadata import entry_points
 import attrs
 
 from .errors import RegistryError
+from .integrators.base import Integrator
+from .interactions.base import Interaction
+from .neighbours.base import NeighbourFinder
+from .observables.base import Observable
 
 
 class PluginWarning(UserWarning):
@@ -227,3 +235,19 @@ class Registry:
 
     def __repr__(self) -> str:
         return f"Registry({self.kind!r}, {len(self._entries)} entries)"
+
+
+# ---------------------------------------------------------------------------- the registries
+
+#: interactions (scene ``[[interactions]] type``); entry-point group ``lubdyn.interactions``
+interaction_registry = Registry("interactions", Interaction, "lubdyn.interactions")
+#: integrators (scene ``[integrator] type``); entry-point group ``lubdyn.integrators``
+integrator_registry = Registry("integrators", Integrator, "lubdyn.integrators")
+#: neighbour finders (scene ``[neighbours] type``); entry-point group ``lubdyn.neighbours``
+neighbour_registry = Registry("neighbours", NeighbourFinder, "lubdyn.neighbours")
+#: observables (scene ``[[observables]] type``); entry-point group ``lubdyn.observables``
+observable_registry = Registry("observables", Observable, "lubdyn.observables")
+
+#: every registry by its kind (the scene section it serves)
+REGISTRIES = {"interactions": interaction_registry, "integrators": integrator_registry,
+              "neighbours": neighbour_registry, "observables": observable_registry}

@@ -12,9 +12,9 @@ import copy
 import numpy as np
 
 from ..boundaries import LeesEdwards, Walls
-from ..builtins import REGISTRIES
 from ..errors import SceneError
 from ..packing import generate_packing, random_velocities_linear_profile, spatial_order
+from ..registry import REGISTRIES
 from ..simulation import Simulation
 from ..state import State
 from .load import Scene, load_scene

@@ -12,9 +12,9 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 
-from ..builtins import REGISTRIES
 from ..errors import RegistryError, SceneError
 from ..interactions.base import WALL_FORCE, WALL_RESISTANCE, Interaction
+from ..registry import REGISTRIES
 from ..units import ANY, REDUCED, Param, UnitSystem
 from . import schema as S
 from .convert import _REQUIRED, _check_param, _finite, _plain, convert

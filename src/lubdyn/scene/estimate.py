@@ -94,7 +94,7 @@ def estimate(scene, steps: int) -> Estimate:
     :class:`~lubdyn.scene.Scene`)."""
     import numpy as np
 
-    from ..builtins import REGISTRIES
+    from ..registry import REGISTRIES
 
     r = scene.resolved
     radii = np.asarray(scene.arrays["radii"], dtype=float)
