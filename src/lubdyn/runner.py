@@ -114,6 +114,18 @@ def run_scene(scene, out_dir, steps: int | None = None, progress: bool = True,
         the run stopped with its last good checkpoint kept, the summary (status
         ``"incomplete"``, if it could be written) lists ``missing_outputs``;
         ``exc.summary`` is the summary. Resume once the cause is fixed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.runner import run_scene
+    >>> from lubdyn.testing import example_scene
+    >>> scene = example_scene("periodic", size=10.0, steps=4, sample_every=2,
+    ...                       output={"sample_every": 2, "plots": False})
+    >>> summary = run_scene(scene, d / "run", progress=False)
+    >>> summary["status"], summary["steps"], (d / "run" / "observables.csv").exists()
+    ('completed', 4, True)
     """
     from .scene.estimate import check_resources
 

@@ -121,6 +121,16 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     ------
     pathlib.Path
         Temporary file in the same directory as ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.io import atomic_path
+    >>> with atomic_path(d / "out.bin") as tmp:
+    ...     _ = tmp.write_bytes(b"data")
+    >>> (d / "out.bin").read_bytes()
+    b'data'
     """
     path = Path(path)
     fd, tmp = _make_temp(path)
@@ -152,6 +162,16 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb",
     ------
     file object
         Writable file; do not close it yourself.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.io import atomic_output
+    >>> with atomic_output(d / "out.txt", "w") as fh:
+    ...     _ = fh.write("hello")
+    >>> (d / "out.txt").read_text()
+    'hello'
     """
     if mode not in ("wb", "w"):
         raise ValueError(f"mode must be 'wb' or 'w', got {mode!r}")
@@ -186,6 +206,15 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         Destination file; its directory must exist.
     data : bytes
         Complete new content.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.io import atomic_write_bytes
+    >>> atomic_write_bytes(d / "b.bin", b"x")
+    >>> (d / "b.bin").read_bytes()
+    b'x'
     """
     with atomic_output(path, "wb") as fh:
         fh.write(bytes(data))
@@ -202,6 +231,15 @@ def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8
         Complete new content (written verbatim, no newline translation).
     encoding : str
         Text encoding.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.io import atomic_write_text
+    >>> atomic_write_text(d / "t.txt", "eta_r = 2.5")
+    >>> (d / "t.txt").read_text()
+    'eta_r = 2.5'
     """
     atomic_write_bytes(path, text.encode(encoding))
 
@@ -227,6 +265,13 @@ def to_jsonable(obj: Any) -> Any:
     ------
     TypeError
         For an object without a JSON representation.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lubdyn.io import to_jsonable
+    >>> to_jsonable({"n": np.int64(3), "x": np.array([0.5, 1.0]), "t": (1, 2)})
+    {'n': 3, 'x': [0.5, 1.0], 't': [1, 2]}
     """
     if obj is None or isinstance(obj, (bool, str)):
         return obj
@@ -277,6 +322,17 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
         JSON-like structure; numpy scalars and arrays are converted with
         :func:`to_jsonable`. Non-finite floats (NaN, infinities) are written as
         ``null``, so that the file is valid JSON for every reader.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> import json
+    >>> import numpy as np
+    >>> from lubdyn.io import atomic_write_json
+    >>> atomic_write_json(d / "s.json", {"eta_r": np.float64(2.5), "bad": float("nan")})
+    >>> json.loads((d / "s.json").read_text())
+    {'eta_r': 2.5, 'bad': None}
     """
     text = json.dumps(finite_or_null(to_jsonable(obj)), indent=2, allow_nan=False) + "\n"
     atomic_write_text(path, text)

@@ -47,7 +47,14 @@ STATE_PREFIX = "state_"
 
 
 class CheckpointError(LubdynError, ValueError):
-    """A checkpoint file is missing, truncated or otherwise unreadable."""
+    """A checkpoint file is missing, truncated or otherwise unreadable.
+
+    Examples
+    --------
+    >>> from lubdyn.io import CheckpointError
+    >>> issubclass(CheckpointError, ValueError)  # a bad file is a bad value
+    True
+    """
 
 
 class CheckpointFallbackWarning(RuntimeWarning):
@@ -106,6 +113,16 @@ def save_checkpoint(path: str | os.PathLike, arrays: Mapping[str, np.ndarray],
     ------
     ValueError
         For a reserved or invalid key, or an object array.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile; d = pathlib.Path(tempfile.mkdtemp())
+    >>> import numpy as np
+    >>> from lubdyn.io import load_checkpoint, save_checkpoint
+    >>> save_checkpoint(d / "c.npz", {"x": np.arange(3.0)}, {"step": 7})
+    >>> arrays, meta = load_checkpoint(d / "c.npz")
+    >>> arrays["x"].tolist(), meta["step"]
+    ([0.0, 1.0, 2.0], 7)
     """
     path = Path(path)
     payload = {}
@@ -177,6 +194,16 @@ def load_checkpoint(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dic
     -----
     CheckpointFallbackWarning
         When the backup ``<path>.prev`` is used.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile; d = pathlib.Path(tempfile.mkdtemp())
+    >>> import numpy as np
+    >>> from lubdyn.io import load_checkpoint, save_checkpoint
+    >>> save_checkpoint(d / "c.npz", {"x": np.ones(2)}, {"step": 1})
+    >>> save_checkpoint(d / "c.npz", {"x": np.zeros(2)}, {"step": 2})  # the first is .prev
+    >>> load_checkpoint(d / "c.npz")[1]["step"], (d / "c.npz.prev").exists()
+    (2, True)
     """
     path = Path(path)
     try:
@@ -211,6 +238,15 @@ def save_state_arrays(state: State, prefix: str = STATE_PREFIX) -> dict[str, np.
         Copies of the particle arrays (``omegas`` and ``inertia`` only when
         not None) plus 0-d / small arrays for the box, time, step and
         Lees-Edwards offset. Pass it to :func:`save_checkpoint`.
+
+    Examples
+    --------
+    >>> from lubdyn import Box, State
+    >>> from lubdyn.io import save_state_arrays, state_from_arrays
+    >>> st = State.from_arrays([[1.0, 1.0, 1.0]], [1.0], Box((5.0, 5.0, 5.0)))
+    >>> arrays = save_state_arrays(st)
+    >>> state_from_arrays(arrays).positions.tolist()
+    [[1.0, 1.0, 1.0]]
     """
     out = {
         "positions": state.positions.copy(),
@@ -253,6 +289,15 @@ def state_from_arrays(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any] 
     ------
     CheckpointError
         If a required array is missing or has the wrong shape.
+
+    Examples
+    --------
+    >>> from lubdyn import Box, State
+    >>> from lubdyn.io import save_state_arrays, state_from_arrays
+    >>> st = State.from_arrays([[1.0, 2.0, 3.0]], [0.5], Box((5.0, 5.0, 5.0)))
+    >>> again = state_from_arrays(save_state_arrays(st))
+    >>> again.radii.tolist(), again.box.lengths
+    ([0.5], (5.0, 5.0, 5.0))
     """
     del meta
 
@@ -300,6 +345,17 @@ def save_state(path: str | os.PathLike, state: State,
     extra : dict of str -> ndarray, optional
         Further arrays (e.g. integrator or observable accumulators); keys must
         not start with ``"state_"``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile; d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn import Box, State
+    >>> from lubdyn.io import load_state, save_state
+    >>> st = State.from_arrays([[1.0, 1.0, 1.0]], [1.0], Box((5.0, 5.0, 5.0)))
+    >>> save_state(d / "s.npz", st, meta={"note": "start"})
+    >>> state, extra, meta = load_state(d / "s.npz")
+    >>> state.n, meta["note"]
+    (1, 'start')
     """
     arrays = save_state_arrays(state)
     for key, value in (extra or {}).items():
@@ -322,6 +378,18 @@ def load_state(path: str | os.PathLike) -> tuple[State, dict[str, np.ndarray], d
     extra : dict of str -> ndarray
         The non-state arrays.
     meta : dict
+
+    Examples
+    --------
+    >>> import pathlib, tempfile; d = pathlib.Path(tempfile.mkdtemp())
+    >>> import numpy as np
+    >>> from lubdyn import Box, State
+    >>> from lubdyn.io import load_state, save_state
+    >>> st = State.from_arrays([[1.0, 1.0, 1.0]], [1.0], Box((5.0, 5.0, 5.0)))
+    >>> save_state(d / "s.npz", st, extra={"gaps": np.array([0.1])})
+    >>> state, extra, meta = load_state(d / "s.npz")
+    >>> extra["gaps"].tolist()
+    [0.1]
     """
     arrays, meta = load_checkpoint(path)
     state = state_from_arrays(arrays, meta)

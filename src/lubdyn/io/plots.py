@@ -135,6 +135,17 @@ def plot_observables(df: pd.DataFrame, path: str | os.PathLike,
     -------
     pathlib.Path
         ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> import pandas as pd
+    >>> from lubdyn.io import plot_observables
+    >>> df = pd.DataFrame({"step": [1, 2, 3], "strain": [0.1, 0.2, 0.3],
+    ...                    "eta_r": [2.0, 2.2, 2.1]})
+    >>> plot_observables(df, d / "obs.png").name
+    'obs.png'
     """
     return _save(observables_figure(df, columns, x, title, steady), path, dpi)
 
@@ -172,6 +183,16 @@ def plot_velocity_profile(z_bins, vx_mean, shear_rate_input: float, box_lz: floa
     -------
     pathlib.Path
         ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> import numpy as np
+    >>> from lubdyn.io import plot_velocity_profile
+    >>> z = np.linspace(1.0, 9.0, 5)
+    >>> plot_velocity_profile(z, 0.1 * (z - 5.0), 0.1, 10.0, d / "v.png").name
+    'v.png'
     """
     z = np.asarray(z_bins, dtype=float).ravel()
     v = np.asarray(vx_mean, dtype=float).ravel()

@@ -98,6 +98,17 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
         round-trip precision, so they are bit-identical to what was written.
         An empty frame (with the header's columns, if any) when there are no
         complete rows.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.io import SampleTable, read_table
+    >>> table = SampleTable(d / "s.csv", ["step", "eta_r"])
+    >>> table.append({"step": [1, 2], "eta_r": [2.5, 2.7]})
+    2
+    >>> read_table(d / "s.csv")["eta_r"].tolist()
+    [2.5, 2.7]
     """
     data = _complete_part(Path(path).read_bytes())
     if not data:
@@ -124,6 +135,19 @@ def truncate_table(path: str | os.PathLike, step: int, step_column: str = "step"
     -------
     int
         Number of data rows kept.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.io import SampleTable, read_table, truncate_table
+    >>> table = SampleTable(d / "s.csv", ["step", "x"])
+    >>> table.append({"step": [1, 2, 3], "x": [0.1, 0.2, 0.3]})
+    3
+    >>> truncate_table(d / "s.csv", 2)
+    2
+    >>> read_table(d / "s.csv")["step"].tolist()
+    [1, 2]
     """
     path = Path(path)
     data = _complete_part(path.read_bytes())
@@ -163,6 +187,18 @@ def export_parquet(csv_path: str | os.PathLike, parquet_path: str | os.PathLike)
     -------
     bool
         True if the Parquet file was written, False if pyarrow is missing.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> import pandas as pd
+    >>> from lubdyn.io import SampleTable, export_parquet
+    >>> _ = SampleTable(d / "s.csv", ["step", "x"]).append({"step": [1], "x": [0.5]})
+    >>> export_parquet(d / "s.csv", d / "s.parquet")
+    True
+    >>> pd.read_parquet(d / "s.parquet")["x"].tolist()
+    [0.5]
     """
     try:
         import pyarrow as pa
@@ -193,6 +229,17 @@ class SampleTable:
     ValueError
         If ``columns`` is empty or has duplicates, or an existing file has a
         different header.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn.io import SampleTable
+    >>> table = SampleTable(d / "s.csv", ["step", "time", "eta_r"])
+    >>> table.append({"step": [10, 20], "time": [0.1, 0.2], "eta_r": [2.0, 2.1]})
+    2
+    >>> table.truncate_after(10), table.read()["step"].tolist()
+    (1, [10])
     """
 
     def __init__(self, path: str | os.PathLike, columns: Sequence[str]):

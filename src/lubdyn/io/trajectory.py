@@ -185,6 +185,20 @@ def truncate_trajectory(path: str | os.PathLike, step: int) -> int:
     -------
     int
         Number of frames kept.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn import Box, State
+    >>> from lubdyn.io import TrajectoryWriter, read_frames, truncate_trajectory
+    >>> st = State.from_arrays([[1.0, 1.0, 1.0]], [1.0], Box((5.0, 5.0, 5.0)))
+    >>> with TrajectoryWriter(d / "t.gsd", st.box, st.radii) as traj:
+    ...     for step in (0, 10, 20):
+    ...         st.step = step
+    ...         traj.write(st)
+    >>> truncate_trajectory(d / "t.gsd", 10), [f[0] for f in read_frames(d / "t.gsd")]
+    (2, [0, 10])
     """
     path = Path(path)
     kept = 0
@@ -212,6 +226,19 @@ def read_frames(path: str | os.PathLike) -> list[tuple[int, np.ndarray, np.ndarr
         ``(step, positions, velocities)`` per frame; positions are float64
         in box coordinates ``[0, L)`` (up to single-precision rounding),
         velocities float64.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> from lubdyn import Box, State
+    >>> from lubdyn.io import TrajectoryWriter, read_frames
+    >>> st = State.from_arrays([[1.0, 2.0, 3.0]], [1.0], Box((5.0, 5.0, 5.0)))
+    >>> with TrajectoryWriter(d / "t.gsd", st.box, st.radii) as traj:
+    ...     traj.write(st)
+    >>> step, positions, velocities = read_frames(d / "t.gsd")[0]
+    >>> step, positions.tolist(), velocities.tolist()
+    (0, [[1.0, 2.0, 3.0]], [[0.0, 0.0, 0.0]])
     """
     out = []
     with gsd.hoomd.open(os.fspath(path), "r") as traj:

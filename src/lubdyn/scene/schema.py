@@ -218,7 +218,15 @@ def _docstring_line(cls, name: str) -> str:
 def parameter_table(cls) -> list[dict]:
     """Rows ``{name, kind, default, doc, choices}`` describing a component's scene
     parameters (``default`` None: required or absent unless given), e.g. to write a
-    reference table. ``doc`` falls back to the class docstring's ``name : text`` line."""
+    reference table. ``doc`` falls back to the class docstring's ``name : text`` line.
+
+    Examples
+    --------
+    >>> from lubdyn.integrators import Euler
+    >>> from lubdyn.scene import parameter_table
+    >>> [(row["name"], row["kind"]) for row in parameter_table(Euler)][:1]
+    [('dt', 'time')]
+    """
     defaults, _, _ = _parameter_names(cls)
     rows = []
     for name, spec in parameter_specs(cls).items():
