@@ -19,7 +19,8 @@ number of effectively independent samples of what remains,
 ``(n - t0) / g(t0)``, because a transient left in the series inflates ``g``.
 
 Everything here is plain NumPy on dimensionless sample indices; the caller
-converts to strain.
+converts to strain. Autocorrelations, inefficiencies and sample counts are
+dimensionless, whatever the units of the series.
 """
 
 from __future__ import annotations
@@ -36,7 +37,15 @@ def autocorrelation(x) -> np.ndarray:
 
     ``C(t) = sum_{s<n-t} dx_s dx_{s+t} / ((n - t) var)`` with ``dx`` the deviations
     from the sample mean and ``var`` their mean square (so ``C(0) = 1``). Computed
-    with an FFT (O(n log n)); all zeros for a constant series.
+    with an FFT (O(n log n)); all zeros for a constant series. Dimensionless.
+
+    Examples
+    --------
+    An alternating series is perfectly anti-correlated at odd lags:
+
+    >>> from lubdyn.analysis.equilibration import autocorrelation
+    >>> autocorrelation([1.0, -1.0, 1.0, -1.0]).round(6).tolist()
+    [1.0, -1.0, 1.0, -1.0]
     """
     y = np.asarray(x, dtype=np.float64).ravel()
     n = y.size
@@ -68,7 +77,27 @@ def statistical_inefficiency(x, mintime: int = 3, fast: bool = False) -> float:
     Returns
     -------
     float
-        ``g``, at least 1; ``nan`` for fewer than 2 samples or a constant series.
+        ``g``, at least 1 (dimensionless; ``n / g`` samples are effectively
+        independent); ``nan`` for fewer than 2 samples or a constant series.
+
+    References
+    ----------
+    J. D. Chodera, J. Chem. Theory Comput. 12, 1799 (2016), and the references
+    of the module docstring.
+
+    Examples
+    --------
+    For an AR(1) series ``y_t = phi y_{t-1} + e_t`` the exact value is
+    ``g = (1 + phi) / (1 - phi)``, 9 for ``phi = 0.8``:
+
+    >>> import numpy as np
+    >>> from scipy.signal import lfilter
+    >>> from lubdyn.analysis import statistical_inefficiency
+    >>> e = np.random.default_rng(2).normal(size=20000)
+    >>> round(statistical_inefficiency(lfilter([1.0], [1.0, -0.8], e)))
+    9
+    >>> round(statistical_inefficiency(e), 1)          # independent samples
+    1.0
     """
     y = np.asarray(x, dtype=np.float64).ravel()
     n = y.size
@@ -108,6 +137,15 @@ class Equilibration:
         Statistical inefficiency of ``x[start:]``.
     n_effective : float
         ``(n - start) / g``, the effectively independent samples kept.
+
+    All three are dimensionless (a sample index, a ratio and a count).
+
+    Examples
+    --------
+    >>> from lubdyn.analysis import Equilibration
+    >>> eq = Equilibration(start=100, g=2.0, n_effective=450.0)
+    >>> eq.start, eq.n_effective
+    (100, 450.0)
     """
 
     start: int
@@ -138,11 +176,31 @@ def detect_equilibration(x, nskip: int = 1, fast: bool = True, mintime: int = 3,
     Returns
     -------
     Equilibration
+        The start as a sample index (dimensionless; the caller converts it to
+        strain).
 
     Raises
     ------
     ValueError
         For fewer than 3 samples, non-finite values or an empty candidate range.
+
+    References
+    ----------
+    J. D. Chodera, "A simple method for automated equilibration detection in
+    molecular simulations", J. Chem. Theory Comput. 12, 1799 (2016).
+
+    Examples
+    --------
+    Unit noise on a transient ``5 exp(-t / 50)``: the start falls where the
+    transient has decayed into the noise, some 100 samples (two time constants) in:
+
+    >>> import numpy as np
+    >>> from lubdyn.analysis import detect_equilibration
+    >>> t = np.arange(1000)
+    >>> x = 5.0 * np.exp(-t / 50.0) + np.random.default_rng(2).normal(0.0, 1.0, t.size)
+    >>> eq = detect_equilibration(x)
+    >>> 50 < eq.start < 200, round(eq.g, 1)
+    (True, 1.0)
     """
     y = np.asarray(x, dtype=np.float64).ravel()
     n = y.size

@@ -10,6 +10,11 @@ which that happens is chosen automatically with a chi-squared test on the
 lag-1 autocorrelations of the blocked series (the idea of Jonsson,
 Phys. Rev. E 98, 043304 (2018)), restricted to levels with enough blocks to
 be trustworthy.
+
+Units: the statistics of a series are in the same units as the series (a mean
+and its standard error of ``eta_r`` are dimensionless, of a stress in reduced
+force per area, ...); sample counts, block sizes and correlations are
+dimensionless.
 """
 
 from __future__ import annotations
@@ -58,6 +63,27 @@ class BlockingResult:
         best: the series is too short for its correlation time).
     standard_error : float
         The chosen estimate.
+
+    The standard errors are in the same units as the series; everything else is
+    dimensionless.
+
+    References
+    ----------
+    H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989).
+
+    Examples
+    --------
+    Independent samples: the plateau is the raw series (level 0), and the error
+    is the naive ``std / sqrt(n)``, here ``2 / sqrt(4096) = 0.031``:
+
+    >>> import numpy as np
+    >>> from lubdyn.analysis import blocking_analysis
+    >>> x = np.random.default_rng(0).normal(10.0, 2.0, 4096)
+    >>> res = blocking_analysis(x)
+    >>> res.block_sizes[:4].tolist(), res.n_blocks[:4].tolist()
+    ([1, 2, 4, 8], [4096, 2048, 1024, 512])
+    >>> bool(res.converged), res.level, round(res.standard_error, 3)
+    (True, 0, 0.031)
     """
 
     block_sizes: np.ndarray
@@ -73,6 +99,14 @@ class BlockingResult:
 def blocking_analysis(x, min_blocks: int = 8, alpha: float = 0.01,
                       guard_blocks: int = 32) -> BlockingResult:
     """Flyvbjerg-Petersen blocking of a time series with automatic plateau.
+
+    Level ``k`` replaces the series by the means of blocks of ``2**k`` samples;
+    the standard error of the mean, ``sqrt(var_k / (n_k - 1))`` over the ``n_k``
+    block means, grows with ``k`` while the blocks are shorter than the
+    correlation time and then stays on a plateau, whose value is the correlated
+    series' standard error (Flyvbjerg and Petersen, J. Chem. Phys. 91, 461
+    (1989)). The plateau is found by a chi-squared test on the lag-1
+    autocorrelations of the block means (see the module docstring).
 
     Parameters
     ----------
@@ -95,11 +129,30 @@ def blocking_analysis(x, min_blocks: int = 8, alpha: float = 0.01,
     Returns
     -------
     BlockingResult
+        Standard errors in the same units as the series.
 
     Raises
     ------
     ValueError
         If fewer than 2 finite samples are given.
+
+    Examples
+    --------
+    An AR(1) series ``y_t = 0.9 y_{t-1} + e_t`` (unit-variance noise ``e``) has
+    the exact standard error of the mean ``1 / ((1 - 0.9) sqrt(n)) = 0.078`` for
+    ``n = 2**14``; the naive estimate is four times too small, blocking finds it
+    at blocks of 128 samples:
+
+    >>> import numpy as np
+    >>> from scipy.signal import lfilter
+    >>> from lubdyn.analysis import blocking_analysis
+    >>> e = np.random.default_rng(1).normal(size=2**14)
+    >>> y = lfilter([1.0], [1.0, -0.9], e)
+    >>> round(float(y.std() / np.sqrt(y.size)), 3)
+    0.018
+    >>> res = blocking_analysis(y)
+    >>> bool(res.converged), int(res.block_sizes[res.level]), round(res.standard_error, 3)
+    (True, 128, 0.075)
     """
     y = np.asarray(x, dtype=np.float64).ravel()
     y = y[np.isfinite(y)]
@@ -167,12 +220,26 @@ def block_standard_error(x, min_blocks: int = 8) -> float:
     Returns
     -------
     float
-        Estimated standard error of ``mean(x)``; ``nan`` for fewer than 4
-        finite samples.
+        Estimated standard error of ``mean(x)``, in the same units as the
+        series; ``nan`` for fewer than 4 finite samples.
 
     See Also
     --------
     blocking_analysis : the full table of levels and the plateau choice.
+
+    References
+    ----------
+    H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lubdyn.analysis import block_standard_error
+    >>> x = np.random.default_rng(0).normal(10.0, 2.0, 4096)   # independent samples
+    >>> round(block_standard_error(x), 3)                      # 2 / sqrt(4096) = 0.031
+    0.031
+    >>> block_standard_error([1.0, 2.0, 3.0])                  # too short
+    nan
     """
     y = np.asarray(x, dtype=np.float64).ravel()
     y = y[np.isfinite(y)]
@@ -197,9 +264,29 @@ def steady_window(x, strain=None, min_strain: float | None = None,
         Without ``min_strain``: keep the last ``fraction`` of the samples
         (rounded up), ``0 < fraction <= 1``.
 
+    The strain is dimensionless (shear rate times time); the mask is the
+    fixed, user-chosen window. :func:`lubdyn.analysis.steady_state` finds the
+    window from the data instead.
+
     Returns
     -------
     ndarray of bool, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        For ``min_strain`` without ``strain``, a ``strain`` of the wrong shape or
+        a ``fraction`` outside ``(0, 1]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lubdyn.analysis import steady_window
+    >>> steady_window(np.zeros(5), fraction=0.4).tolist()
+    [False, False, False, True, True]
+    >>> strain = np.array([0.0, 0.5, 1.0, 1.5, 2.0])
+    >>> steady_window(strain, strain, min_strain=1.0).tolist()
+    [False, False, True, True, True]
     """
     n = len(x)
     if min_strain is not None:
@@ -238,12 +325,34 @@ def steady_mean(df: pd.DataFrame, columns: str | Sequence[str], strain_col: str 
     dict
         ``{col: mean, col + "_err": standard error}`` for each column, over
         the finite values inside the window (``nan`` where there are none,
-        error ``nan`` for fewer than 4 values).
+        error ``nan`` for fewer than 4 values); both in the same units as the
+        column. The error is the blocking estimate
+        (:func:`block_standard_error`, Flyvbjerg and Petersen 1989).
 
     Raises
     ------
     KeyError
         For a missing column.
+
+    See Also
+    --------
+    lubdyn.analysis.steady_state : the window found from the data, with the
+        correlation-aware errors that ``summary.json`` reports.
+
+    Examples
+    --------
+    A relative viscosity that relaxes from 16 to 12 over a strain of about
+    0.5, averaged from strain 5 on:
+
+    >>> import numpy as np, pandas as pd
+    >>> from lubdyn.analysis import steady_mean
+    >>> rng = np.random.default_rng(7)
+    >>> strain = 0.005 * np.arange(2000)
+    >>> df = pd.DataFrame({"strain": strain,
+    ...                    "eta_r": 12 + 4 * np.exp(-strain / 0.5) + rng.normal(0, 1, 2000)})
+    >>> out = steady_mean(df, "eta_r", min_strain=5.0)
+    >>> round(out["eta_r"], 1), round(out["eta_r_err"], 2)
+    (12.0, 0.03)
     """
     cols = [columns] if isinstance(columns, str) else list(columns)
     missing = [c for c in cols if c not in df.columns]
@@ -274,7 +383,22 @@ def linear_fit_slope(z, v) -> tuple[float, float]:
     Returns
     -------
     slope, intercept : float
-        ``nan`` if fewer than two distinct finite abscissae remain.
+        In units of ``v`` per unit of ``z`` and in units of ``v`` (a velocity
+        profile ``v(z)`` [velocity] against ``z`` [length] gives a shear rate
+        [1/time]); ``nan`` if fewer than two distinct finite abscissae remain.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` and ``v`` differ in length.
+
+    Examples
+    --------
+    >>> from lubdyn.analysis import linear_fit_slope
+    >>> linear_fit_slope([0.0, 1.0, 2.0, 3.0], [1.0, 3.0, 5.0, 7.0])
+    (2.0, 1.0)
+    >>> linear_fit_slope([1.0, 1.0], [0.0, 2.0])     # no spread in z
+    (nan, nan)
     """
     z = np.asarray(z, dtype=np.float64).ravel()
     v = np.asarray(v, dtype=np.float64).ravel()

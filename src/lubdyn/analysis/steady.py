@@ -29,6 +29,14 @@ begins and whether there is one at all:
 
 The scene's ``output.steady_strain`` (or, without it, ``output.steady_fraction``)
 bounds the search: the window never starts earlier than that.
+
+Units: means and standard errors are in the same units as their column; strains
+(the window bounds, ``more_strain``) are dimensionless; ``g``, effective sample
+counts and drift z-scores are dimensionless.
+
+References: J. D. Chodera, J. Chem. Theory Comput. 12, 1799 (2016) (the start of
+the stationary part); H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461
+(1989) (blocking).
 """
 
 from __future__ import annotations
@@ -64,6 +72,7 @@ class SeriesStats:
     Attributes
     ----------
     mean : float
+        Sample mean, in the same units as the series.
     error : float
         Reported standard error of the mean: the larger of ``error_g`` and
         ``error_blocking`` (when blocking had enough blocks to be used).
@@ -79,6 +88,17 @@ class SeriesStats:
         Least-squares slope over the window in units of its standard error.
     n : int
         Finite samples in the window.
+
+    ``mean`` and the three errors are in the same units as the series; the rest
+    is dimensionless.
+
+    Examples
+    --------
+    >>> from lubdyn.analysis.steady import SeriesStats
+    >>> s = SeriesStats(mean=12.0, error=0.05, error_g=0.05, error_blocking=0.04,
+    ...                 g=2.5, n_effective=160.0, drift_z=0.3, n=400)
+    >>> f"{s.mean} +- {s.error} ({s.n_effective:.0f} independent of {s.n})"
+    '12.0 +- 0.05 (160 independent of 400)'
     """
 
     mean: float
@@ -95,7 +115,22 @@ def drift_z(x) -> float:
     """Slope of a straight-line fit to ``x`` against sample index, divided by its
     standard error, with the residuals' correlation included (variance of the
     slope ``var_res g_res / sum (t - tbar)^2``). ``nan`` below 4 samples, 0 for a
-    series with no scatter about the line and no slope."""
+    series with no scatter about the line and no slope.
+
+    The result is a dimensionless z-score, whatever the units of ``x``: for a
+    stationary series it is about normally distributed with unit variance, so
+    ``|z| > 3`` (:data:`DRIFT_Z`) marks a drift.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lubdyn.analysis.steady import drift_z
+    >>> noise = np.random.default_rng(3).normal(0.0, 1.0, 400)
+    >>> abs(drift_z(noise)) < 3.0                        # stationary
+    True
+    >>> drift_z(noise + 0.01 * np.arange(400)) > 3.0     # drifts by 4 sigma over the run
+    True
+    """
     y = np.asarray(x, dtype=np.float64)
     n = y.size
     if n < 4:
@@ -114,7 +149,23 @@ def drift_z(x) -> float:
 
 
 def series_stats(x) -> SeriesStats:
-    """:class:`SeriesStats` of the finite values of ``x`` (all ``nan`` if none)."""
+    """:class:`SeriesStats` of the finite values of ``x`` (all ``nan`` if none).
+
+    The standard error of the mean is ``sqrt(var g / n)``, with the statistical
+    inefficiency ``g`` of the series (:func:`~lubdyn.analysis.statistical_inefficiency`,
+    Chodera 2016), or the Flyvbjerg-Petersen (1989) blocking estimate when that is
+    larger (from 16 samples on). Mean and errors are in the same units as ``x``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lubdyn.analysis.steady import series_stats
+    >>> s = series_stats(np.random.default_rng(4).normal(5.0, 1.0, 400))
+    >>> s.n, round(s.mean, 1), round(s.error, 2)     # 1 / sqrt(400) = 0.05
+    (400, 5.0, 0.05)
+    >>> series_stats([2.0, 2.0, 2.0]).error           # a constant series
+    0.0
+    """
     y = np.asarray(x, dtype=np.float64)
     y = y[np.isfinite(y)]
     n = int(y.size)
@@ -159,6 +210,27 @@ class SteadyState:
     more_strain : float or None
         Estimated further strain needed (None if detected).
     min_effective, max_drift_z : the criteria used
+
+    Strains are dimensionless; the means and errors in ``stats`` are in the units
+    of their columns.
+
+    Examples
+    --------
+    See :func:`steady_state` for a detected window. 100 samples of a series
+    correlated over some ten samples (an AR(1) series, ``g = 9``) hold too few
+    effectively independent ones:
+
+    >>> import numpy as np, pandas as pd
+    >>> from scipy.signal import lfilter
+    >>> from lubdyn.analysis import steady_state
+    >>> e = np.random.default_rng(5).normal(0.0, 1.0, 100)
+    >>> df = pd.DataFrame({"strain": 0.01 * np.arange(100),
+    ...                    "eta_r": 12.0 + lfilter([1.0], [1.0, -0.8], e)})
+    >>> st = steady_state(df)
+    >>> st.detected, st.more_strain is not None
+    (False, True)
+    >>> st.message().startswith("no steady state reached: run longer")
+    True
     """
 
     detected: bool
@@ -177,6 +249,7 @@ class SteadyState:
 
     @property
     def n_samples(self) -> int:
+        """Rows in the window, ``n_rows - start`` (0 if there is none)."""
         return self.n_rows - self.start
 
     def message(self) -> str:
@@ -281,6 +354,40 @@ def steady_state(df: pd.DataFrame, columns: Sequence[str] | None = None,
     Returns
     -------
     SteadyState
+        Means and errors in the units of their columns; strains dimensionless.
+
+    Raises
+    ------
+    ValueError
+        For a ``fraction`` outside ``(0, 1]``.
+
+    References
+    ----------
+    J. D. Chodera, J. Chem. Theory Comput. 12, 1799 (2016);
+    H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989).
+
+    Examples
+    --------
+    A relative viscosity that relaxes from 16 to 12 over a strain of about 0.5,
+    with noise; the window starts once the transient is gone:
+
+    >>> import numpy as np, pandas as pd
+    >>> from lubdyn.analysis import steady_state
+    >>> rng = np.random.default_rng(7)
+    >>> strain = 0.005 * np.arange(2000)
+    >>> df = pd.DataFrame({
+    ...     "strain": strain,
+    ...     "eta_r": 12 + 4 * np.exp(-strain / 0.5) + rng.normal(0.0, 1.0, 2000),
+    ...     "shear_rate_eff": rng.normal(0.9, 0.02, 2000)})
+    >>> st = steady_state(df)
+    >>> st.detected, st.start_set_by, 0.5 < st.strain_from < 2.0
+    (True, 'eta_r', True)
+    >>> eta = st.stats["eta_r"]
+    >>> round(eta.mean, 1), round(eta.error, 2)
+    (12.0, 0.03)
+    >>> steady, window = st.to_summary()
+    >>> round(steady["eta_r"], 1), sorted(window["key_columns"])
+    (12.0, ['eta_r', 'shear_rate_eff'])
     """
     n = len(df)
     keys = [c for c in key_columns if c in df.columns and np.isfinite(_values(df, c)).any()]

@@ -24,6 +24,9 @@ In steady state the stress is the same across the gap, so the bulk and the wall
 values over the same rate agree (within their errors); the two rates differ by the
 slip, which is why ``eta_r`` and ``eta_r_wall`` differ by tens of percent.
 ``N1`` and ``N2`` follow the same rule (no suffix: ``gdot_eff``; ``_in``: ``gdot_in``).
+
+All of these are dimensionless (a stress [force/length^2] over a viscosity times a
+rate [viscosity * 1/time]); the rates are in [1/time].
 """
 
 from __future__ import annotations
@@ -60,7 +63,29 @@ def with_rate_columns(df: pd.DataFrame, shear_rate_in: float) -> pd.DataFrame:
         Sample table with ``eta_r_wall`` and ``shear_rate_eff`` (otherwise it is
         returned unchanged).
     shear_rate_in : float
-        The input shear rate [1/time].
+        The input shear rate [1/time], in the units of the table's
+        ``shear_rate_eff``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy with the dimensionless ``eta_r_wall_eff`` inserted after
+        ``eta_r_wall`` (``nan`` where ``shear_rate_eff`` is 0); the input table
+        itself if a column is missing or ``eta_r_wall_eff`` is already there.
+
+    Examples
+    --------
+    With 20 % slip the bulk is sheared at 0.8 of the input rate, so the wall
+    viscosity over the effective rate is larger by 1 / 0.8:
+
+    >>> import pandas as pd
+    >>> from lubdyn.analysis.viscosity import with_rate_columns
+    >>> df = pd.DataFrame({"eta_r_wall": [8.0, 8.4], "shear_rate_eff": [0.8, 0.0]})
+    >>> out = with_rate_columns(df, shear_rate_in=1.0)
+    >>> list(out.columns)
+    ['eta_r_wall', 'eta_r_wall_eff', 'shear_rate_eff']
+    >>> out["eta_r_wall_eff"].round(6).tolist()
+    [10.0, nan]
     """
     if "eta_r_wall" not in df.columns or "shear_rate_eff" not in df.columns \
             or "eta_r_wall_eff" in df.columns:
