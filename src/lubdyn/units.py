@@ -53,8 +53,20 @@ DIMENSIONLESS = "dimensionless"
 #: kinds that are not physical quantities
 INTEGER, BOOLEAN, STRING, CHOICE, ANY = "integer", "boolean", "string", "choice", "any"
 
-#: exponents (length, mass, time) of each physical kind
-KIND_DIMENSIONS: dict[str, tuple[int, int, int]] = {
+class _KindDimensions(dict):
+    """Exponents ``(l, m, t)`` of each physical kind: its dimension is [length^l
+    mass^m time^t], and its reduced value is the SI value over ``L^l M^m T^t``
+    (the scene's reduced units, :class:`UnitSystem`).
+
+    Examples
+    --------
+    >>> from lubdyn.units import KIND_DIMENSIONS
+    >>> KIND_DIMENSIONS["viscosity"], KIND_DIMENSIONS["dimensionless"]
+    ((-1, 1, -1), (0, 0, 0))
+    """
+
+
+KIND_DIMENSIONS: dict[str, tuple[int, int, int]] = _KindDimensions({
     LENGTH: (1, 0, 0),
     TIME: (0, 0, 1),
     MASS: (0, 1, 0),
@@ -65,7 +77,7 @@ KIND_DIMENSIONS: dict[str, tuple[int, int, int]] = {
     TORQUE: (2, 1, -2),
     DENSITY: (-3, 1, 0),
     DIMENSIONLESS: (0, 0, 0),
-}
+})
 #: an SI unit of each kind, for messages
 SI_UNITS = {LENGTH: "um", TIME: "s", MASS: "kg", RATE: "1/s", VELOCITY: "m/s",
             VISCOSITY: "Pa*s", FORCE: "N", TORQUE: "N*m", DENSITY: "kg/m^3"}
@@ -106,6 +118,22 @@ class UnitSystem:
     With ``defer``, :meth:`check_bare` collects its errors in ``deferred`` instead of
     raising them, so that the scene loader can report a more specific error (a
     wrong dimension, say) first and the ambiguity only when nothing else is wrong.
+
+    Dimensions are triples ``(l, m, t)`` of [length], [mass] and [time] exponents
+    (:data:`KIND_DIMENSIONS`); SI values are in m, kg and s.
+
+    Examples
+    --------
+    Radius 1 um, density 1050 kg/m^3 and shear rate 10 1/s: the reduced time unit
+    is 0.1 s and the viscosity unit ``rho a^2 gdot`` = 1.05e-8 Pa s.
+
+    >>> from lubdyn.units import UnitSystem, to_reduced
+    >>> units = UnitSystem(basis=((1e-6, (1, 0, 0)), (1050.0, (-3, 1, 0)),
+    ...                           (10.0, (0, 0, -1))), si=True)
+    >>> units.base_scales()["time"], f"{units.scale((-1, 1, -1)):.3g}"
+    (0.1, '1.05e-08')
+    >>> round(to_reduced("1 mPa*s", "viscosity", "fluid.viscosity", units))
+    95238
     """
 
     basis: tuple = (None, None, None)
@@ -310,7 +338,24 @@ PARAM_KEY = "lubdyn.param"
 class Param:
     """What a scene parameter is: its kind, a sentence of documentation, and for
     ``"choice"`` the accepted strings; ``low``/``high`` bound an integer or number
-    (inclusive; None: unbounded)."""
+    (inclusive; None: unbounded).
+
+    The kind sets the units: a physical kind (``"length"`` [length], ``"viscosity"``
+    [mass/(length time)], ..., :data:`KIND_DIMENSIONS`) reaches the component as a
+    float in reduced units (:func:`to_reduced`); the other kinds carry no unit.
+    ``low`` and ``high`` are in the reduced units of the kind. An unknown kind, or
+    choices on a kind other than ``"choice"``, raise ValueError.
+
+    Examples
+    --------
+    >>> from lubdyn.units import Param
+    >>> Param("choice", "the solver", choices=["gauss-seidel", "jacobi"]).choices
+    ('gauss-seidel', 'jacobi')
+    >>> Param("lenght")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown parameter kind 'lenght'; use one of ...
+    """
 
     kind: str
     doc: str = ""
@@ -330,12 +375,23 @@ def param(kind: str, *, doc: str = "", choices=(), low=None, high=None, **field_
     """Declare a component parameter: an :func:`attrs.field` carrying a
     :class:`Param` in its metadata.
 
-    >>> cutoff: float = param("length", default=3.0, converter=float,
-    ...                       doc="centre-distance cut-off rc")  # doctest: +SKIP
-
     ``field_kwargs`` go to :func:`attrs.field` (``default``, ``converter``,
     ``validator``, ...). Plain (non-attrs) classes declare the same records in a
     class attribute ``parameters = {"dt": Param("time", "time step")}``.
+
+    The ``kind`` fixes the units (:class:`Param`): the scene loader converts a
+    ``"length"`` given as ``"2.5 a"`` or ``"2.5 um"`` to a float in reduced [length]
+    units for the component; the default is in reduced units too.
+
+    Examples
+    --------
+    >>> import attrs
+    >>> from lubdyn.units import PARAM_KEY, param
+    >>> @attrs.define
+    ... class Repulsion:
+    ...     cutoff: float = param("length", default=3.0, doc="centre-distance cut-off")
+    >>> Repulsion().cutoff, attrs.fields(Repulsion).cutoff.metadata[PARAM_KEY].kind
+    (3.0, 'length')
     """
     meta = dict(field_kwargs.pop("metadata", None) or {})
     meta[PARAM_KEY] = Param(kind, doc, choices, low, high)

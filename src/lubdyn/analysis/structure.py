@@ -56,9 +56,38 @@ def bond_vectors(positions, box, r_max: float, *, radii=None, le_offset: float =
     when ``r < r_max (a_i + a_j)/2``). Exhaustive O(N^2) search in row chunks (fine
     for N up to ~10^4).
 
+    Parameters
+    ----------
+    positions : (N, 3) array [length]
+    box : :class:`lubdyn.Box`
+    r_max : cut-off distance [length]; with ``radii``, dimensionless (a multiple
+        of the mean radius of the pair)
+    radii : (N,) array [length], optional
+    le_offset : Lees-Edwards offset of the image above [length] (periodic z)
+    chunk : rows per block of the search (memory only)
+
     Returns
     -------
     (i, j, d) : int arrays and the (n, 3) separations ``d = r_i - r_j`` [length]
+
+    Raises
+    ------
+    ValueError
+        For positions not of shape (N, 3), or an ``r_max`` that is not positive or
+        reaches half a periodic box length.
+
+    Examples
+    --------
+    In a periodic cube of side 8 the particle at ``x = 7.5`` is 1.5 from the one
+    at ``x = 1`` through the boundary:
+
+    >>> import numpy as np
+    >>> from lubdyn import Box
+    >>> from lubdyn.analysis.structure import bond_vectors
+    >>> pos = np.array([[1.0, 1.0, 1.0], [3.0, 1.0, 1.0], [7.5, 1.0, 1.0]])
+    >>> i, j, d = bond_vectors(pos, Box((8.0, 8.0, 8.0), periodic_z=True), r_max=2.5)
+    >>> i.tolist(), j.tolist(), d[:, 0].tolist()
+    ([0, 0], [1, 2], [-2.0, 1.5])
     """
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     if pos.ndim != 2 or pos.shape[1] != 3:
@@ -115,7 +144,35 @@ def radial_distribution(positions, box, r_max: float, bins: int = 100, *, slab=N
 
     Returns
     -------
-    (r, g) : bin centres [length] and g(r) (1 for an ideal gas)
+    (r, g) : bin centres [length] and g(r) (dimensionless; 1 for an ideal gas)
+
+    ``g(r)`` is the number of neighbours in the shell ``[r, r + dr)`` of a
+    reference particle, divided by what a uniform fluid of the same number
+    density would put there, ``rho 4 pi r^2 dr`` (exact shell volumes are used).
+
+    Raises
+    ------
+    ValueError
+        For ``bins < 1``, a ``slab`` in a periodic box, an empty reference slab or
+        an ``r_max`` too large for the box.
+
+    Examples
+    --------
+    A simple cubic lattice of spacing 2 (spheres of radius 1 in contact) has no
+    pair closer than 2; its 6 nearest neighbours sit at 2 and its 12 next-nearest
+    at ``2 sqrt(2) = 2.83``:
+
+    >>> import numpy as np
+    >>> from lubdyn import Box
+    >>> from lubdyn.analysis import radial_distribution
+    >>> grid = np.arange(4) * 2.0 + 1.0
+    >>> pos = np.array(np.meshgrid(grid, grid, grid)).reshape(3, -1).T
+    >>> r, g = radial_distribution(pos, Box((8.0, 8.0, 8.0), periodic_z=True),
+    ...                            r_max=3.0, bins=6)
+    >>> r.tolist()
+    [0.25, 0.75, 1.25, 1.75, 2.25, 2.75]
+    >>> g.round(2).tolist()
+    [0.0, 0.0, 0.0, 0.0, 1.5, 2.01]
     """
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     n = pos.shape[0]
@@ -180,6 +237,30 @@ def spherical_harmonics(l: int, vectors, backend: str = "scipy") -> np.ndarray:
     SciPy's convention (polar angle from +z, Condon-Shortley phase); the negative
     orders follow from ``Y_l,-m = (-1)^m conj(Y_lm)``. ``backend`` is ``"scipy"``
     (``scipy.special.sph_harm_y``) or ``"numpy"`` (the recursion of this module).
+
+    Only the directions matter: ``vectors`` may be in any length unit (or
+    dimensionless), and the harmonics are dimensionless, normalised to 1 over the
+    unit sphere.
+
+    Raises
+    ------
+    ValueError
+        For a zero-length vector or an unknown backend.
+
+    Examples
+    --------
+    ``Y_10 = sqrt(3 / (4 pi)) cos(theta)`` and
+    ``Y_11 = -sqrt(3 / (8 pi)) sin(theta) exp(i phi)``, along z and along x:
+
+    >>> import numpy as np
+    >>> from lubdyn.analysis.structure import spherical_harmonics
+    >>> y = spherical_harmonics(1, [[0.0, 0.0, 2.0], [1.0, 0.0, 0.0]], backend="numpy")
+    >>> y.shape
+    (2, 2)
+    >>> (y.real.round(4) + 0.0).tolist()          # + 0.0: no negative zeros
+    [[0.4886, 0.0], [0.0, -0.3455]]
+    >>> bool(np.allclose(y, spherical_harmonics(1, [[0, 0, 2.0], [1.0, 0, 0]])))
+    True
     """
     v = np.asarray(vectors, float).reshape(-1, 3)
     r = np.sqrt(np.einsum("ij,ij->i", v, v))
@@ -203,16 +284,42 @@ def steinhardt_global(positions, box, r_cut: float, l: int = 6, *, radii=None, s
 
     Parameters
     ----------
+    positions : (N, 3) array [length]
+    box : :class:`lubdyn.Box`
     r_cut : bond length cut-off [length] (use the first minimum of g(r), about 1.2
         to 1.4 contact distances); with ``radii`` in units of ``(a_i + a_j)/2``, so
         that a bidisperse suspension uses one cut-off for all pair types
-    slab : (z_lo, z_hi): only bonds whose midpoint lies in the slab (to leave out
-        the wall layers of a walled box)
+    l : degree of the harmonics (6 for :func:`q6_global`)
+    radii : (N,) array [length], optional
+    slab : (z_lo, z_hi) [length]: only bonds whose midpoint lies in the slab (to
+        leave out the wall layers of a walled box)
+    le_offset : Lees-Edwards offset of the image above [length] (periodic z)
     backend : ``"scipy"`` or ``"numpy"`` (see :func:`spherical_harmonics`)
 
     Returns
     -------
-    float : ``Q_l`` (nan if there is no bond)
+    float : ``Q_l``, dimensionless (nan if there is no bond)
+
+    References
+    ----------
+    P. J. Steinhardt, D. R. Nelson and M. Ronchetti, "Bond-orientational order in
+    liquids and glasses", Phys. Rev. B 28, 784 (1983).
+
+    Examples
+    --------
+    A simple cubic lattice (bonds along the axes only) has ``Q_4 = sqrt(7/12)``
+    = 0.7638 and ``Q_6 = sqrt(1/8)`` = 0.3536:
+
+    >>> import numpy as np
+    >>> from lubdyn import Box
+    >>> from lubdyn.analysis import steinhardt_global
+    >>> grid = np.arange(4) * 2.0 + 1.0
+    >>> pos = np.array(np.meshgrid(grid, grid, grid)).reshape(3, -1).T
+    >>> box = Box((8.0, 8.0, 8.0), periodic_z=True)
+    >>> round(steinhardt_global(pos, box, r_cut=2.2, l=4), 4)
+    0.7638
+    >>> round(steinhardt_global(pos, box, r_cut=2.2, l=6), 4)
+    0.3536
     """
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     i, j, d = bond_vectors(pos, box, r_cut, radii=radii, le_offset=le_offset)
@@ -236,6 +343,28 @@ def steinhardt_global(positions, box, r_cut: float, l: int = 6, *, radii=None, s
 def q6_global(positions, box, r_cut: float, *, radii=None, slab=None, le_offset: float = 0.0,
               backend: str = "scipy") -> float:
     """Global bond-orientational order ``Q_6`` (:func:`steinhardt_global` with l = 6):
-    0.5745 for FCC, ~0 for a disordered configuration."""
+    0.5745 for FCC, ~0 for a disordered configuration.
+
+    ``Q_6 = sqrt(4 pi / 13 sum_m |<Y_6m>|^2)``, the average over all bonds shorter
+    than ``r_cut`` [length] (Steinhardt, Nelson and Ronchetti, Phys. Rev. B 28, 784
+    (1983)); dimensionless. Positions, ``radii`` and ``le_offset`` are in [length];
+    with ``radii``, ``r_cut`` is dimensionless (a multiple of the pair's mean
+    radius). See :func:`steinhardt_global` for the parameters.
+
+    Examples
+    --------
+    Touching spheres of radius 1 on an FCC lattice (nearest neighbours at 2,
+    lattice constant ``2 sqrt(2)``), 3 x 3 x 3 unit cells:
+
+    >>> import numpy as np
+    >>> from lubdyn import Box
+    >>> from lubdyn.analysis import q6_global
+    >>> c = 2.0 * np.sqrt(2.0)
+    >>> basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    >>> cells = np.array(np.meshgrid(*[np.arange(3)] * 3)).reshape(3, -1).T
+    >>> pos = c * (cells[:, None, :] + basis[None, :, :]).reshape(-1, 3)
+    >>> round(q6_global(pos, Box((3 * c,) * 3, periodic_z=True), r_cut=2.4), 4)
+    0.5745
+    """
     return steinhardt_global(positions, box, r_cut, 6, radii=radii, slab=slab,
                              le_offset=le_offset, backend=backend)
