@@ -54,9 +54,9 @@ DIMENSIONLESS = "dimensionless"
 INTEGER, BOOLEAN, STRING, CHOICE, ANY = "integer", "boolean", "string", "choice", "any"
 
 class _KindDimensions(dict):
-    """Exponents ``(l, m, t)`` of each physical kind: its dimension is [length^l
-    mass^m time^t], and its reduced value is the SI value over ``L^l M^m T^t``
-    (the scene's reduced units, :class:`UnitSystem`).
+    """Exponents ``(l, m, t)`` of length, mass and time of each physical kind. Its
+    dimension is [length^l mass^m time^t]; its reduced value is the SI value over
+    ``L^l M^m T^t`` (the scene's reduced units, :class:`UnitSystem`).
 
     Examples
     --------

@@ -11,8 +11,8 @@ of Jonsson, Phys. Rev. E 98, 043304 (2018)), restricted to levels with enough
 blocks to be trustworthy.
 
 Standard errors are in the same units as the series; block sizes, counts and
-correlations are dimensionless. The objects are documented (and imported) as
-part of :mod:`lubdyn.analysis.statistics`.
+correlations are dimensionless. :mod:`lubdyn.analysis.statistics` and
+:mod:`lubdyn.analysis` re-export everything here.
 """
 
 from __future__ import annotations

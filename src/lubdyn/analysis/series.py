@@ -8,8 +8,8 @@ cross-checked by blocking (H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 4
 (1989)), and the z-score of a straight-line drift.
 
 Means and errors are in the same units as the series; ``g``, sample counts and
-z-scores are dimensionless. The objects are documented (and imported) as part of
-:mod:`lubdyn.analysis.steady`.
+z-scores are dimensionless. :mod:`lubdyn.analysis.steady` re-exports everything
+here.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ independent and the naive formula applied to them is correct. The level at
 which that happens is chosen automatically with a chi-squared test on the
 lag-1 autocorrelations of the blocked series (the idea of Jonsson,
 Phys. Rev. E 98, 043304 (2018)), restricted to levels with enough blocks to
-be trustworthy. (Blocking is implemented in ``lubdyn.analysis.blocking`` and
+be trustworthy. (Blocking is implemented in :mod:`lubdyn.analysis.blocking` and
 re-exported here.) This module adds the fixed-window averages of table columns and
 a straight-line fit.
 
@@ -42,6 +42,10 @@ def steady_window(x, strain=None, min_strain: float | None = None,
                   fraction: float = 0.5) -> np.ndarray:
     """Boolean mask of the samples that belong to the steady state.
 
+    A fixed, user-chosen window (:func:`lubdyn.analysis.steady_state` finds the
+    window from the data instead). The strain is dimensionless (shear rate times
+    time).
+
     Parameters
     ----------
     x : array_like, shape (n,)
@@ -53,10 +57,6 @@ def steady_window(x, strain=None, min_strain: float | None = None,
     fraction : float
         Without ``min_strain``: keep the last ``fraction`` of the samples
         (rounded up), ``0 < fraction <= 1``.
-
-    The strain is dimensionless (shear rate times time); the mask is the
-    fixed, user-chosen window. :func:`lubdyn.analysis.steady_state` finds the
-    window from the data instead.
 
     Returns
     -------
