@@ -2,24 +2,31 @@
 
 Samples of a sheared suspension are strongly correlated in strain, so the
 naive ``std / sqrt(n)`` underestimates the uncertainty of a mean. The error is
-estimated here by the blocking method of Flyvbjerg and Petersen
+estimated by the blocking method of Flyvbjerg and Petersen
 (J. Chem. Phys. 91, 461 (1989)): repeatedly average neighbouring pairs of
 samples; once blocks are longer than the correlation time the block means are
 independent and the naive formula applied to them is correct. The level at
 which that happens is chosen automatically with a chi-squared test on the
 lag-1 autocorrelations of the blocked series (the idea of Jonsson,
 Phys. Rev. E 98, 043304 (2018)), restricted to levels with enough blocks to
-be trustworthy.
+be trustworthy. (Blocking is implemented in :mod:`lubdyn.analysis.blocking` and
+re-exported here.) This module adds the fixed-window averages of table columns and
+a straight-line fit.
+
+Units: the statistics of a series are in the same units as the series (a mean
+and its standard error of ``eta_r`` are dimensionless, of a stress in reduced
+force per area, ...); sample counts, block sizes and correlations are
+dimensionless.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-import attrs
 import numpy as np
 import pandas as pd
-from scipy import stats
+
+from .blocking import BlockingResult, block_standard_error, blocking_analysis
 
 __all__ = [
     "BlockingResult",
@@ -31,159 +38,13 @@ __all__ = [
 ]
 
 
-@attrs.frozen
-class BlockingResult:
-    """Outcome of :func:`blocking_analysis`.
-
-    Attributes
-    ----------
-    block_sizes : ndarray of int
-        Samples per block at each level (1, 2, 4, ...).
-    n_blocks : ndarray of int
-        Number of blocks at each level.
-    standard_errors : ndarray
-        Standard error of the mean estimated at each level.
-    standard_error_errors : ndarray
-        Statistical uncertainty of each of those estimates,
-        ``SE / sqrt(2 (n_blocks - 1))``.
-    lag1_correlations : ndarray
-        Lag-1 autocorrelation of the block means at each level (corrected
-        for the ``-1/n`` bias of the sample estimate).
-    level : int
-        Index of the level whose estimate is returned (see ``guard_blocks`` of
-        :func:`blocking_analysis`).
-    converged : bool
-        False if no level passed the independence test; ``standard_error`` is
-        then the largest estimate over the reliable levels (a lower bound at
-        best: the series is too short for its correlation time).
-    standard_error : float
-        The chosen estimate.
-    """
-
-    block_sizes: np.ndarray
-    n_blocks: np.ndarray
-    standard_errors: np.ndarray
-    standard_error_errors: np.ndarray
-    lag1_correlations: np.ndarray
-    level: int
-    converged: bool
-    standard_error: float
-
-
-def blocking_analysis(x, min_blocks: int = 8, alpha: float = 0.01,
-                      guard_blocks: int = 32) -> BlockingResult:
-    """Flyvbjerg-Petersen blocking of a time series with automatic plateau.
-
-    Parameters
-    ----------
-    x : array_like, shape (n,)
-        Equally spaced samples. Non-finite values are dropped.
-    min_blocks : int
-        Levels with fewer blocks are not used (their estimates are too noisy);
-        level 0 (the raw series) is always used.
-    alpha : float
-        Significance of the test for remaining correlation: the chosen level
-        is the first one from which on the summed squared, normalised lag-1
-        autocorrelations stay below the ``1 - alpha`` quantile of the
-        chi-squared distribution.
-    guard_blocks : int
-        The estimate returned is the larger of those at the accepted level and
-        the next one, provided the next level still has at least this many
-        blocks (a guard against accepting the plateau a level too early, which
-        biases the error low for strongly correlated data).
-
-    Returns
-    -------
-    BlockingResult
-
-    Raises
-    ------
-    ValueError
-        If fewer than 2 finite samples are given.
-    """
-    y = np.asarray(x, dtype=np.float64).ravel()
-    y = y[np.isfinite(y)]
-    if y.size < 2:
-        raise ValueError("blocking needs at least 2 finite samples")
-    sizes, counts, se, stat, corr = [], [], [], [], []
-    block = 1
-    while y.size >= 2 and (not counts or y.size >= min_blocks):
-        n = y.size
-        d = y - y.mean()
-        var = float(d @ d) / n                      # biased variance of the blocks
-        lag1 = float(d[:-1] @ d[1:]) / n            # biased lag-1 autocovariance
-        sizes.append(block)
-        counts.append(n)
-        se.append(np.sqrt(var / (n - 1)))
-        if var > 0.0:
-            # For independent blocks E[lag1] ~ -var/n; remove that bias, then
-            # n * r^2 is approximately chi-squared with one degree of freedom.
-            r = (lag1 + var / n) / var
-        else:
-            r = 0.0
-        corr.append(r)
-        stat.append(n * r * r)
-        half = n // 2
-        y = 0.5 * (y[0:2 * half:2] + y[1:2 * half:2])
-        block *= 2
-    se_arr = np.asarray(se)
-    counts_arr = np.asarray(counts)
-    tail = np.cumsum(np.asarray(stat)[::-1])[::-1]   # sum over levels >= k
-    dof = np.arange(len(stat), 0, -1)
-    passed = np.nonzero(tail < stats.chi2.ppf(1.0 - alpha, dof))[0]
-    if passed.size:
-        level, converged = int(passed[0]), True
-        # The test tends to accept the first level of the plateau, where the
-        # estimate is still slightly low; take the next level instead when it
-        # is larger and still has enough blocks to be precise.
-        nxt = level + 1
-        if nxt < len(se_arr) and counts_arr[nxt] >= guard_blocks and se_arr[nxt] > se_arr[level]:
-            level = nxt
-    else:
-        level, converged = int(np.argmax(se_arr)), False
-    return BlockingResult(
-        block_sizes=np.asarray(sizes),
-        n_blocks=counts_arr,
-        standard_errors=se_arr,
-        standard_error_errors=se_arr / np.sqrt(2.0 * np.maximum(counts_arr - 1, 1)),
-        lag1_correlations=np.asarray(corr),
-        level=level,
-        converged=converged,
-        standard_error=float(se_arr[level]),
-    )
-
-
-def block_standard_error(x, min_blocks: int = 8) -> float:
-    """Standard error of the mean of a correlated series by blocking.
-
-    Parameters
-    ----------
-    x : array_like, shape (n,)
-        Equally spaced samples (e.g. one observable per sample strain).
-        Non-finite values are dropped.
-    min_blocks : int
-        Smallest number of blocks for a level to be considered reliable.
-
-    Returns
-    -------
-    float
-        Estimated standard error of ``mean(x)``; ``nan`` for fewer than 4
-        finite samples.
-
-    See Also
-    --------
-    blocking_analysis : the full table of levels and the plateau choice.
-    """
-    y = np.asarray(x, dtype=np.float64).ravel()
-    y = y[np.isfinite(y)]
-    if y.size < 4:
-        return float("nan")
-    return blocking_analysis(y, min_blocks=min_blocks).standard_error
-
-
 def steady_window(x, strain=None, min_strain: float | None = None,
                   fraction: float = 0.5) -> np.ndarray:
     """Boolean mask of the samples that belong to the steady state.
+
+    A fixed, user-chosen window (:func:`lubdyn.analysis.steady_state` finds the
+    window from the data instead). The strain is dimensionless (shear rate times
+    time).
 
     Parameters
     ----------
@@ -200,6 +61,22 @@ def steady_window(x, strain=None, min_strain: float | None = None,
     Returns
     -------
     ndarray of bool, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        For ``min_strain`` without ``strain``, a ``strain`` of the wrong shape or
+        a ``fraction`` outside ``(0, 1]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lubdyn.analysis import steady_window
+    >>> steady_window(np.zeros(5), fraction=0.4).tolist()
+    [False, False, False, True, True]
+    >>> strain = np.array([0.0, 0.5, 1.0, 1.5, 2.0])
+    >>> steady_window(strain, strain, min_strain=1.0).tolist()
+    [False, False, True, True, True]
     """
     n = len(x)
     if min_strain is not None:
@@ -238,12 +115,34 @@ def steady_mean(df: pd.DataFrame, columns: str | Sequence[str], strain_col: str 
     dict
         ``{col: mean, col + "_err": standard error}`` for each column, over
         the finite values inside the window (``nan`` where there are none,
-        error ``nan`` for fewer than 4 values).
+        error ``nan`` for fewer than 4 values); both in the same units as the
+        column. The error is the blocking estimate
+        (:func:`block_standard_error`, Flyvbjerg and Petersen 1989).
 
     Raises
     ------
     KeyError
         For a missing column.
+
+    See Also
+    --------
+    lubdyn.analysis.steady_state : the window found from the data, with the
+        correlation-aware errors that ``summary.json`` reports.
+
+    Examples
+    --------
+    A relative viscosity that relaxes from 16 to 12 over a strain of about
+    0.5, averaged from strain 5 on:
+
+    >>> import numpy as np, pandas as pd
+    >>> from lubdyn.analysis import steady_mean
+    >>> rng = np.random.default_rng(7)
+    >>> strain = 0.005 * np.arange(2000)
+    >>> df = pd.DataFrame({"strain": strain,
+    ...                    "eta_r": 12 + 4 * np.exp(-strain / 0.5) + rng.normal(0, 1, 2000)})
+    >>> out = steady_mean(df, "eta_r", min_strain=5.0)
+    >>> round(out["eta_r"], 1), round(out["eta_r_err"], 2)
+    (12.0, 0.03)
     """
     cols = [columns] if isinstance(columns, str) else list(columns)
     missing = [c for c in cols if c not in df.columns]
@@ -274,7 +173,22 @@ def linear_fit_slope(z, v) -> tuple[float, float]:
     Returns
     -------
     slope, intercept : float
-        ``nan`` if fewer than two distinct finite abscissae remain.
+        In units of ``v`` per unit of ``z`` and in units of ``v`` (a velocity
+        profile ``v(z)`` [velocity] against ``z`` [length] gives a shear rate
+        [1/time]); ``nan`` if fewer than two distinct finite abscissae remain.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` and ``v`` differ in length.
+
+    Examples
+    --------
+    >>> from lubdyn.analysis import linear_fit_slope
+    >>> linear_fit_slope([0.0, 1.0, 2.0, 3.0], [1.0, 3.0, 5.0, 7.0])
+    (2.0, 1.0)
+    >>> linear_fit_slope([1.0, 1.0], [0.0, 2.0])     # no spread in z
+    (nan, nan)
     """
     z = np.asarray(z, dtype=np.float64).ravel()
     v = np.asarray(v, dtype=np.float64).ravel()

@@ -29,6 +29,14 @@ begins and whether there is one at all:
 
 The scene's ``output.steady_strain`` (or, without it, ``output.steady_fraction``)
 bounds the search: the window never starts earlier than that.
+
+Units: means and standard errors are in the same units as their column; strains
+(the window bounds, ``more_strain``) are dimensionless; ``g``, effective sample
+counts and drift z-scores are dimensionless.
+
+References: J. D. Chodera, J. Chem. Theory Comput. 12, 1799 (2016) (the start of
+the stationary part); H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461
+(1989) (blocking).
 """
 
 from __future__ import annotations
@@ -40,8 +48,8 @@ import attrs
 import numpy as np
 import pandas as pd
 
-from .equilibration import detect_equilibration, statistical_inefficiency
-from .statistics import blocking_analysis
+from .equilibration import detect_equilibration
+from .series import SeriesStats, drift_z, series_stats
 
 __all__ = ["KEY_COLUMNS", "MIN_EFFECTIVE", "DRIFT_Z", "SeriesStats", "SteadyState",
            "series_stats", "drift_z", "steady_state"]
@@ -55,81 +63,6 @@ MIN_EFFECTIVE = 20
 DRIFT_Z = 3.0
 #: most candidate starts tried per series (evenly spaced)
 MAX_CANDIDATES = 400
-
-
-@attrs.frozen
-class SeriesStats:
-    """Mean and error of one column over the window.
-
-    Attributes
-    ----------
-    mean : float
-    error : float
-        Reported standard error of the mean: the larger of ``error_g`` and
-        ``error_blocking`` (when blocking had enough blocks to be used).
-    error_g : float
-        ``sqrt(var g / n)`` (``var`` with ``n - 1``).
-    error_blocking : float
-        Flyvbjerg-Petersen blocking estimate (``nan`` below 16 samples).
-    g : float
-        Statistical inefficiency (1 for a constant series).
-    n_effective : float
-        ``n / g``.
-    drift_z : float
-        Least-squares slope over the window in units of its standard error.
-    n : int
-        Finite samples in the window.
-    """
-
-    mean: float
-    error: float
-    error_g: float
-    error_blocking: float
-    g: float
-    n_effective: float
-    drift_z: float
-    n: int
-
-
-def drift_z(x) -> float:
-    """Slope of a straight-line fit to ``x`` against sample index, divided by its
-    standard error, with the residuals' correlation included (variance of the
-    slope ``var_res g_res / sum (t - tbar)^2``). ``nan`` below 4 samples, 0 for a
-    series with no scatter about the line and no slope."""
-    y = np.asarray(x, dtype=np.float64)
-    n = y.size
-    if n < 4:
-        return math.nan
-    t = np.arange(n, dtype=np.float64)
-    t -= t.mean()
-    stt = float(t @ t)
-    slope = float(t @ (y - y.mean())) / stt
-    res = y - y.mean() - slope * t
-    var = float(res @ res) / (n - 2)
-    if var == 0.0:
-        return 0.0 if slope == 0.0 else math.copysign(math.inf, slope)
-    g = statistical_inefficiency(res)
-    g = 1.0 if not np.isfinite(g) else g
-    return slope / math.sqrt(var * g / stt)
-
-
-def series_stats(x) -> SeriesStats:
-    """:class:`SeriesStats` of the finite values of ``x`` (all ``nan`` if none)."""
-    y = np.asarray(x, dtype=np.float64)
-    y = y[np.isfinite(y)]
-    n = int(y.size)
-    if n == 0:
-        return SeriesStats(*(math.nan,) * 7, n=0)
-    mean = float(y.mean())
-    if n < 2:
-        return SeriesStats(mean, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, n)
-    if np.all(y == y[0]):
-        return SeriesStats(mean, 0.0, 0.0, 0.0, 1.0, float(n), 0.0, n)
-    g = statistical_inefficiency(y)
-    err_g = math.sqrt(float(y.var(ddof=1)) * g / n)
-    err_b = blocking_analysis(y).standard_error if n >= 16 else math.nan
-    err = max(err_g, err_b) if np.isfinite(err_b) else err_g
-    return SeriesStats(mean, err, err_g, err_b, g, n / g, drift_z(y), n)
 
 
 @attrs.frozen
@@ -159,6 +92,27 @@ class SteadyState:
     more_strain : float or None
         Estimated further strain needed (None if detected).
     min_effective, max_drift_z : the criteria used
+
+    Strains are dimensionless; the means and errors in ``stats`` are in the units
+    of their columns.
+
+    Examples
+    --------
+    See :func:`steady_state` for a detected window. 100 samples of a series
+    correlated over some ten samples (an AR(1) series, ``g = 9``) hold too few
+    effectively independent ones:
+
+    >>> import numpy as np, pandas as pd
+    >>> from scipy.signal import lfilter
+    >>> from lubdyn.analysis import steady_state
+    >>> e = np.random.default_rng(5).normal(0.0, 1.0, 100)
+    >>> df = pd.DataFrame({"strain": 0.01 * np.arange(100),
+    ...                    "eta_r": 12.0 + lfilter([1.0], [1.0, -0.8], e)})
+    >>> st = steady_state(df)
+    >>> st.detected, st.more_strain is not None
+    (False, True)
+    >>> st.message().startswith("no steady state reached: run longer")
+    True
     """
 
     detected: bool
@@ -177,6 +131,7 @@ class SteadyState:
 
     @property
     def n_samples(self) -> int:
+        """Rows in the window, ``n_rows - start`` (0 if there is none)."""
         return self.n_rows - self.start
 
     def message(self) -> str:
@@ -281,6 +236,40 @@ def steady_state(df: pd.DataFrame, columns: Sequence[str] | None = None,
     Returns
     -------
     SteadyState
+        Means and errors in the units of their columns; strains dimensionless.
+
+    Raises
+    ------
+    ValueError
+        For a ``fraction`` outside ``(0, 1]``.
+
+    References
+    ----------
+    J. D. Chodera, J. Chem. Theory Comput. 12, 1799 (2016);
+    H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989).
+
+    Examples
+    --------
+    A relative viscosity that relaxes from 16 to 12 over a strain of about 0.5,
+    with noise; the window starts once the transient is gone:
+
+    >>> import numpy as np, pandas as pd
+    >>> from lubdyn.analysis import steady_state
+    >>> rng = np.random.default_rng(7)
+    >>> strain = 0.005 * np.arange(2000)
+    >>> df = pd.DataFrame({
+    ...     "strain": strain,
+    ...     "eta_r": 12 + 4 * np.exp(-strain / 0.5) + rng.normal(0.0, 1.0, 2000),
+    ...     "shear_rate_eff": rng.normal(0.9, 0.02, 2000)})
+    >>> st = steady_state(df)
+    >>> st.detected, st.start_set_by, 0.5 < st.strain_from < 2.0
+    (True, 'eta_r', True)
+    >>> eta = st.stats["eta_r"]
+    >>> round(eta.mean, 1), round(eta.error, 2)
+    (12.0, 0.03)
+    >>> steady, window = st.to_summary()
+    >>> round(steady["eta_r"], 1), sorted(window["key_columns"])
+    (12.0, ['eta_r', 'shear_rate_eff'])
     """
     n = len(df)
     keys = [c for c in key_columns if c in df.columns and np.isfinite(_values(df, c)).any()]
