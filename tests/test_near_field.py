@@ -26,6 +26,8 @@ from lubdyn.interactions.near_field import (
     projected,
 )
 from lubdyn.interactions.near_field_wall import (
+    BRENNER_K_NORMAL,
+    GCB_K_TANGENTIAL,
     NearFieldWallLubrication,
     near_field_wall_kernel,
     near_field_wall_reference,
@@ -191,7 +193,8 @@ def test_wall_kernel_matches_reference_and_adds_the_tangential_constant():
     h = np.array([1e-4, 1e-3, 0.3, 0.99, 1.2])
     a = np.ones_like(h)
     kn, kt = np.zeros_like(h), np.zeros_like(h)
-    near_field_wall_kernel(h, a, len(h), 2.0, 1.0, 1e-3, 0.971264, 0.9588, kn, kt)
+    near_field_wall_kernel(h, a, len(h), 2.0, 1.0, 1e-3, BRENNER_K_NORMAL, GCB_K_TANGENTIAL,
+                           kn, kt)
     rn, rt = near_field_wall_reference(h, a, 2.0, 1.0, 1e-3)
     assert np.allclose(kn, rn, rtol=1e-13) and np.allclose(kt, rt, rtol=1e-13)
     assert kn[-1] == 0 and kt[-1] == 0

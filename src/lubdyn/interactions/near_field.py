@@ -292,6 +292,22 @@ class NearFieldLubrication(Interaction):
     cutoff : centre-distance cut-off rc [length] for radius-1 spheres (pair cut-off
         ``rc (a_i + a_j)/2``); at most 3, as for the Ball-Melrose law.
     regularisation : inner regularisation gap in units of ``a_e`` (default 0.001).
+
+    The four coefficients are squeeze [force/velocity], shear [force/velocity],
+    pump [torque/angular velocity] and twist [torque/angular velocity]; the O(1)
+    constants and their sources are tabulated in docs/near_field.md.
+
+    Examples
+    --------
+    Equal spheres at gap ``s = 1e-3 a``, per ``pi eta``: squeeze ``3 (1/(2x) + 9/20 L)``
+    plus its constant, and a twist with no singular part (``4 zeta(3)`` at contact):
+
+    >>> import math
+    >>> from lubdyn.interactions.near_field import NearFieldLubrication
+    >>> law = NearFieldLubrication(viscosity=1.0)
+    >>> sq, sh, pu, tw = law.coefficients(1e-3)
+    >>> [round(float(c[0]) / math.pi, 2) for c in (sq, sh, pu, tw)]
+    [1513.36, 8.25, 6.97, 4.8]
     """
 
     roles: ClassVar[frozenset[str]] = frozenset({PAIR_RESISTANCE})
