@@ -6,10 +6,15 @@ force-free projection of the uniformly valid Jeffrey-Onishi functions (100 multi
 orders) for the pair; Jeffery's series for the twist; Brenner's series for the wall
 normal. The off-diagonal shear-pump coupling the pair form drops is listed for size
 ratios 1/2 and 1/4. Run: python docs/near_field/make_tables.py
+
+``rheology_markdown`` renders the rheology table of docs/near_field.md from
+rheology.csv (written by rheology_analysis.py):
+python docs/near_field/make_tables.py --rheology
 """
 
 import csv
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +42,51 @@ def brenner_wall(alpha):
     return 4 / 3 * np.sinh(alpha) * np.sum(n * (n + 1) / ((2 * n - 1) * (2 * n + 3)) * br)
 
 
+#: columns of rheology.csv that the page quotes
+RHEOLOGY_COLUMNS = ("phi", "strain", "bm_steady", "nf_steady", "bm_window_from",
+                    "nf_window_from", "diff_window_from",
+                    *(f"{k}_{c}{e}" for k in ("bm", "nf", "diff") for c in ("eta_r", "N1", "N2")
+                      for e in ("", "_err")),
+                    "ratio_1_eta_r", "ratio_1_eta_r_err")
+
+
+def pm(value: float, error: float) -> str:
+    """``value ± error`` with the error to two significant figures (minus sign: U+2212)."""
+    if not (math.isfinite(value) and math.isfinite(error)) or error <= 0:
+        return f"{value:.4g}".replace("-", "\u2212")
+    digits = max(0, 1 - math.floor(math.log10(error)))
+    return f"{value:.{digits}f} ± {error:.{digits}f}".replace("-", "\u2212")
+
+
+def rheology_markdown(path) -> str:
+    """The markdown table of docs/near_field.md ("Rheology with both laws") from a
+    rheology.csv (one row per phi; columns :data:`RHEOLOGY_COLUMNS`)."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    missing = [c for c in RHEOLOGY_COLUMNS if rows and c not in rows[0]]
+    if missing:
+        raise KeyError(f"{path}: missing columns {missing}")
+    head = ("| phi | strain | window from (BM / NF) | steady (BM / NF) | eta_r BM | eta_r NF "
+            "| NF − BM | N1 BM | N1 NF | NF − BM | N2 BM | N2 NF | NF − BM "
+            "| (1 + eta_r) NF / BM |")
+    out = [head, "|" + " --- |" * (head.count("|") - 1)]
+    yes = {"True": "yes", "False": "no"}
+    for r in rows:
+        f = {k: float(v) for k, v in r.items() if k not in ("bm_steady", "nf_steady")}
+        cells = [f"{f['phi']:.2f}", f"{f['strain']:.2f}",
+                 f"{f['bm_window_from']:.2f} / {f['nf_window_from']:.2f}",
+                 f"{yes[r['bm_steady']]} / {yes[r['nf_steady']]}"]
+        for c in ("eta_r", "N1", "N2"):
+            cells += [pm(f[f"{k}_{c}"], f[f"{k}_{c}_err"]) for k in ("bm", "nf", "diff")]
+        cells.append(pm(f["ratio_1_eta_r"], f["ratio_1_eta_r_err"]))
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def main():
+    if "--rheology" in sys.argv[1:]:
+        print(rheology_markdown(HERE / "rheology.csv"))
+        return
     laws = {"ball_melrose_paper": BallMelroseLubrication(1.0, regularisation=1e-7,
                                                          pump_form="paper"),
             "ball_melrose": BallMelroseLubrication(1.0, regularisation=1e-7),
