@@ -7,8 +7,9 @@ orders) for the pair; Jeffery's series for the twist; Brenner's series for the w
 normal. The off-diagonal shear-pump coupling the pair form drops is listed for size
 ratios 1/2 and 1/4. Run: python docs/near_field/make_tables.py
 
-``rheology_markdown`` renders the rheology table of docs/near_field.md from
-rheology.csv (written by rheology_analysis.py):
+``rheology_markdown`` and ``pump_markdown`` render the rheology tables of
+docs/near_field.md from rheology.csv and phi045_pump.csv (written by
+rheology_analysis.py):
 python docs/near_field/make_tables.py --rheology
 """
 
@@ -83,9 +84,40 @@ def rheology_markdown(path) -> str:
     return "\n".join(out)
 
 
+#: columns of phi045_pump.csv that the page quotes
+PUMP_COLUMNS = ("law", "strain", "window_from", "steady", "eta_r", "eta_r_err",
+                "ratio_1_eta_r_vs_paper_pump", "ratio_1_eta_r_vs_paper_pump_err")
+PUMP_NAMES = {"lubrication_paper_pump": "Ball–Melrose, printed pump (`pump_form = \"paper\"`)",
+              "lubrication": "Ball–Melrose, corrected pump (`lubrication`)",
+              "lubrication_near_field": "near field (`lubrication_near_field`)"}
+
+
+def pump_markdown(path) -> str:
+    """The phi = 0.45 table of docs/near_field.md from phi045_pump.csv: each law's
+    1 + eta_r and its paired ratio to the printed-pump run."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    missing = [c for c in PUMP_COLUMNS if rows and c not in rows[0]]
+    if missing:
+        raise KeyError(f"{path}: missing columns {missing}")
+    out = ["| pair law | 1 + eta_r (box 16, transient) | (1 + eta_r) / printed pump, paired |",
+           "| --- | --- | --- |"]
+    for r in rows:
+        one = pm(1.0 + float(r["eta_r"]), float(r["eta_r_err"]))
+        if r["law"] == "lubrication_paper_pump":
+            ratio = "1 (reference)"
+        else:
+            ratio = pm(float(r["ratio_1_eta_r_vs_paper_pump"]),
+                       float(r["ratio_1_eta_r_vs_paper_pump_err"]))
+        out.append(f"| {PUMP_NAMES.get(r['law'], r['law'])} | {one} | {ratio} |")
+    return "\n".join(out)
+
+
 def main():
     if "--rheology" in sys.argv[1:]:
         print(rheology_markdown(HERE / "rheology.csv"))
+        print()
+        print(pump_markdown(HERE / "phi045_pump.csv"))
         return
     laws = {"ball_melrose_paper": BallMelroseLubrication(1.0, regularisation=1e-7,
                                                          pump_form="paper"),

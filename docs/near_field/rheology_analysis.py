@@ -39,8 +39,12 @@ COLS = ("eta_r", "N1", "N2", "eta_r_in", "slip")
 
 
 def _load(phi: float, law: str) -> pd.DataFrame | None:
+    """The samples of one run (None if it has not written any yet)."""
     path = rr.RUNS / rr.run_name(phi, law) / "observables.csv"
-    return pd.read_csv(path) if path.exists() else None
+    if not path.exists():
+        return None
+    df = pd.read_csv(path)
+    return df if len(df) >= 8 else None
 
 
 def paired_row(phi: float, bm: pd.DataFrame, nf: pd.DataFrame) -> dict:
@@ -130,8 +134,12 @@ def plot(df: pd.DataFrame, path: Path) -> None:
     ax.axhline(0, color="0.7", lw=0.5)
     ax.set_xlabel("phi")
     ax.set_ylabel("(1 + eta_r): near field / BM - 1 [%]")
-    fig.suptitle(f"box 16 a, one packing per phi, strain {df['strain'].min():.2g} "
-                 "(means over the last half; see the steady columns)", fontsize=9)
+    lo, hi = df["strain"].min(), df["strain"].max()
+    span = f"{lo:.2g}" if abs(hi - lo) < 0.05 else f"{lo:.2g}-{hi:.2g}"
+    steady = int(df["bm_steady"].sum() + df["nf_steady"].sum())
+    fig.suptitle(f"box 16 a, one packing per phi, paired runs to strain {span}; means over "
+                 f"the window in the last half ({steady} of {2 * len(df)} runs steady by "
+                 "lubdyn's test)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
@@ -146,7 +154,8 @@ def main() -> int:
     pump = pump_rows()
     if not pump.empty:
         pump.to_csv(HERE / "phi045_pump.csv", index=False, float_format="%.6g")
-        print(pump.to_string(index=False))
+        print()
+        print(make_tables.pump_markdown(HERE / "phi045_pump.csv"))
     print(make_tables.rheology_markdown(HERE / "rheology.csv"))
     return 0
 
