@@ -25,6 +25,14 @@ X^C (twisting about the line of centres) has no singular term; its near-contact
 form is the closed form ``lam^3/(1+lam)^3 zeta(3, lam/(1+lam)) - lam^2 xi ln(1/xi)
 / (4 (1+lam))`` for X^C_11 and ``-lam^3/(1+lam)^3 zeta(3) + ...`` for X^C_12.
 
+Sources and checks of the numbers (table in docs/near_field.md): the singular
+coefficients ``G_k`` are Jeffrey & Onishi's (1984) and Jeffrey's (1992) as corrected
+by Townsend (arXiv:1802.08226); the near-contact forms, constants included, agree
+with Townsend's tabulated values (the data file of his Stokesian Dynamics code) to
+1e-13 for X^A, Y^A and within 7e-5 for Y^B, Y^C at size ratios 1 and 0.1, and the
+equal-sphere constants with the four-figure values quoted from J&O (0.9954, -0.3502,
+0.9983, -0.2737, 0.2390, 0.7028): ``tests/test_near_field_constants.py``.
+
 Plain NumPy / numba, no units; used to build the near-field law's tables and by the
 tests and the documentation scripts as the exact reference.
 """
