@@ -10,6 +10,7 @@ from .interactions import (
     Interaction,
     WallLubrication,
 )
+from .interactions.contact import FrictionalContact
 from .interactions.near_field import NearFieldLubrication
 from .interactions.near_field_wall import NearFieldWallLubrication
 from .neighbours import BruteForce, CellList, NeighbourFinder
@@ -22,6 +23,7 @@ from .observables import (
     VelocityProfile,
     WallStress,
 )
+from .observables.contacts import ContactStress
 from .registry import Registry
 
 interactions = Registry("interactions", Interaction, "lubdyn.interactions")
@@ -35,7 +37,8 @@ REGISTRIES = {"interactions": interactions, "integrators": integrators,
 for _name, _cls in [("lubrication", BallMelroseLubrication), ("repulsion", DLVORepulsion),
                     ("wall_lubrication", WallLubrication), ("constant_force", ConstantForce),
                     ("lubrication_near_field", NearFieldLubrication),
-                    ("wall_lubrication_near_field", NearFieldWallLubrication)]:
+                    ("wall_lubrication_near_field", NearFieldWallLubrication),
+                    ("contact", FrictionalContact)]:
     interactions.add(_name, _cls, origin="built-in")
 for _name, _cls in [("semi_implicit", SemiImplicit), ("semi_implicit_paper", SemiImplicitPaper),
                     ("velocity_verlet", VelocityVerlet), ("euler", Euler)]:
@@ -44,5 +47,6 @@ for _name, _cls in [("cell_list", CellList), ("brute_force", BruteForce)]:
     neighbours.add(_name, _cls, origin="built-in")
 for _name, _cls in [("stress", IrvingKirkwoodStress), ("wall_stress", WallStress),
                     ("shear_rate", EffectiveShearRate), ("velocity_profile", VelocityProfile),
-                    ("diagnostics", Diagnostics), ("momentum", Momentum)]:
+                    ("diagnostics", Diagnostics), ("momentum", Momentum),
+                    ("contacts", ContactStress)]:
     observables.add(_name, _cls, origin="built-in")

@@ -17,6 +17,7 @@ from .integrators.pair_algebra import explicit_pair_forces, explicit_wall_forces
 from .interactions.base import (
     BODY_FORCE,
     PAIR_FORCE,
+    PAIR_KICK,
     PAIR_RESISTANCE,
     WALL_FORCE,
     WALL_RESISTANCE,
@@ -76,8 +77,11 @@ class ForceModel:
         self.wall_resistances = by[WALL_RESISTANCE]
         self.wall_forces_laws = [it for it in by[WALL_FORCE] if it.wall_reach() > 0]
         self.body_forces = by[BODY_FORCE]
+        # explicit pair force vectors with history (frictional contacts)
+        self.kick_laws = [it for it in interactions if PAIR_KICK in it.roles]
+        self.kick = np.zeros((0, 3))
         self.velocity_dependent = any(it.velocity_dependent for it in self.pair_resistances)
-        pair_laws = self.pair_resistances + self.pair_forces_laws
+        pair_laws = self.pair_resistances + self.pair_forces_laws + self.kick_laws
         self.has_pairs = bool(pair_laws)
         self.reach_factor = max((it.pair_reach() for it in pair_laws), default=0.0)
         self.max_gap_factor = max((it.max_gap() for it in pair_laws), default=np.inf)
@@ -158,8 +162,10 @@ class ForceModel:
         return bool(self.pair_resistances)
 
     # -- per-step fill --------------------------------------------------------
-    def prepare(self, state) -> None:
-        """Neighbours, pair geometry, wall pairs, resistances and central forces."""
+    def prepare(self, state, lookahead: float = 0.0) -> None:
+        """Neighbours, pair geometry, wall pairs, resistances and central forces.
+        ``lookahead`` [time]: the implicit horizon of history laws (``pair_kick``),
+        ``dt`` in the semi-implicit step, 0 for explicit integrators."""
         if self.has_pairs:
             self.neighbours.update(state)
             ci, cj = self.neighbours.pairs_i, self.neighbours.pairs_j
@@ -190,6 +196,8 @@ class ForceModel:
                 fb[:] = 0.0
             self.res = PairResistances(rb[0], rb[1], rb[2], rb[3])
             self.forces = PairForces(fb[0], fb[1])
+            for it in self.kick_laws:  # once per step: contacts and their history
+                it.begin_step(self.geometry, state, lookahead)
             for it in self.pair_resistances:
                 it.add_pair_resistance(self.geometry, state, self.res)
             for it in self.pair_forces_laws:
@@ -260,10 +268,55 @@ class ForceModel:
             explicit_wall_forces(w.n, w.p, w.wall, w.nz, self.wres.normal,
                                  self.wres.tangential, self.wforces.force, vel, self.vwall,
                                  force, True, wall_force)
+        kicks = self.pair_kicks(state)
+        if kicks is not None:
+            force += kicks[0]
+            if rot:
+                torque += kicks[1]
+            if store:
+                pair_force += self.kick
         bf = self.body_force(state)
         if bf is not None:
             force += bf
         return force, (torque if rot else None), (pair_force if store else None), wall_force
+
+    # -- pair kicks and contact history (laws with the ``pair_kick`` role) ---------
+    def pair_kicks(self, state):
+        """(force, torque or None) per particle [force], [torque] of the explicit pair
+        force vectors of the ``pair_kick`` laws, or None without any; the per-pair
+        vectors stay in ``self.kick`` (n, 3)."""
+        g = self.geometry
+        if not self.kick_laws or not self.has_pairs:
+            return None
+        from .interactions.contact_kernels import pair_kick_sums
+
+        self.kick = np.zeros((g.n, 3))
+        for it in self.kick_laws:
+            it.add_pair_kick(g, state, self.kick)
+        rot = state.omegas is not None
+        force = np.zeros((state.n, 3))
+        torque = np.zeros((state.n if rot else 1, 3))
+        pair_kick_sums(g.n, g.i, g.j, g.e, g.r, g.ai, g.aj, self.kick, rot, force, torque)
+        return force, (torque if rot else None)
+
+    def update_slip(self, state, vel, omg) -> int:
+        """Contacts switched from sticking to sliding at the solved velocities."""
+        return sum(it.update_slip(self.geometry, state, vel, omg) for it in self.kick_laws)
+
+    def advance_history(self, state, vel, omg, dt: float) -> None:
+        """Advance the history of the ``pair_kick`` laws over a step of ``dt``."""
+        for it in self.kick_laws:
+            it.advance_history(self.geometry, state, vel, omg, dt)
+
+    def state_dict(self) -> dict:
+        """History of the interactions that keep one (for checkpoints)."""
+        return {f"law{k}": it.state_dict() for k, it in enumerate(self.interactions)
+                if it in self.kick_laws}
+
+    def load_state_dict(self, d: dict) -> None:
+        for k, it in enumerate(self.interactions):
+            if it in self.kick_laws and f"law{k}" in d:
+                it.load_state_dict(d[f"law{k}"])
 
     def gaps_now(self, state):
         """(min pair gap, pair), (min wall gap, particle) at the *current* positions,

@@ -166,6 +166,7 @@ class _Run:
         arrays = save_state_arrays(sim.state)
         values: dict = {}
         _flatten(sim.integrator.state_dict(), "integrator", arrays, values)
+        _flatten(sim.model.state_dict(), "model", arrays, values)  # contact history
         for k, ob in enumerate(sim.observables):
             _flatten(ob.state_dict(), f"observable{k}", arrays, values)
         buf = sim.buffer.state_dict()
@@ -231,6 +232,7 @@ class _Run:
             raise LubdynError(f"cannot resume from {ck}: its sample columns differ.")
         sim.setup()
         sim.integrator.load_state_dict(_unflatten("integrator", arrays, meta))
+        sim.model.load_state_dict(_unflatten("model", arrays, meta))
         for k, ob in enumerate(sim.observables):
             ob.load_state_dict(_unflatten(f"observable{k}", arrays, meta))
         sim.buffer.load_state_dict({"data": arrays["samples"], "columns": sim.buffer.columns})

@@ -50,6 +50,7 @@ Q_ = ureg.Quantity
 LENGTH, TIME, MASS, RATE, VELOCITY = "length", "time", "mass", "rate", "velocity"
 VISCOSITY, FORCE, TORQUE, DENSITY = "viscosity", "force", "torque", "density"
 DIMENSIONLESS = "dimensionless"
+STIFFNESS, DAMPING = "stiffness", "damping"  # force/length, force/velocity (contact springs)
 #: kinds that are not physical quantities
 INTEGER, BOOLEAN, STRING, CHOICE, ANY = "integer", "boolean", "string", "choice", "any"
 
@@ -65,10 +66,13 @@ KIND_DIMENSIONS: dict[str, tuple[int, int, int]] = {
     TORQUE: (2, 1, -2),
     DENSITY: (-3, 1, 0),
     DIMENSIONLESS: (0, 0, 0),
+    STIFFNESS: (0, 1, -2),
+    DAMPING: (0, 1, -1),
 }
 #: an SI unit of each kind, for messages
 SI_UNITS = {LENGTH: "um", TIME: "s", MASS: "kg", RATE: "1/s", VELOCITY: "m/s",
-            VISCOSITY: "Pa*s", FORCE: "N", TORQUE: "N*m", DENSITY: "kg/m^3"}
+            VISCOSITY: "Pa*s", FORCE: "N", TORQUE: "N*m", DENSITY: "kg/m^3",
+            STIFFNESS: "N/m", DAMPING: "N*s/m"}
 #: kinds a parameter may have: the physical ones, their vectors (``"force-vector"``:
 #: [x, y, z]; ``"force-vectors"``: a list of them), and the rest
 KINDS = (*KIND_DIMENSIONS, *(f"{k}-vector" for k in KIND_DIMENSIONS),

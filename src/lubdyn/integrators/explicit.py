@@ -103,6 +103,8 @@ class VelocityVerlet(Integrator):
         model.prepare(state)
         gaps = model.prepared_min_gaps(state)  # the geometry is at the new positions
         f1, t1, pf, wf = model.total_forces(state, v_star, w_star, want_pair_forces)
+        if getattr(model, "kick_laws", None):  # contact history: forward over the step
+            model.advance_history(state, v_star, w_star, dt)
         kick_average(state.velocities, f0, f1, state.inv_m, 0.5 * dt, threads=nt)
         if rot:
             kick_average(state.omegas, t0, t1, state.inv_i, 0.5 * dt, threads=nt)
@@ -145,6 +147,8 @@ class Euler(Integrator):
         f, t, pf, wf = model.total_forces(state, state.velocities, state.omegas,
                                           want_pair_forces)
         self.pair_force, self.wall_force = pf, wf
+        if getattr(model, "kick_laws", None):  # contact history: forward Euler
+            model.advance_history(state, state.velocities, state.omegas, dt)
         lx, ly, lz = state.box.lengths
         advance_le_offset(state, model.boundary, dt)  # wrap with the offset at t + dt
         off, dv = le_params(state, model.boundary)

@@ -31,6 +31,7 @@ from ..units import Param
 from .base import Integrator, StepInfo
 from .gap_limiter import limiter_would_act, projection_pass
 from .motion import advance_le_offset, advance_positions, le_params
+from .contact_step import contact_kicks, solve_slip
 from .pair_algebra import (
     max_stiffness,
     max_wall_stiffness,
@@ -227,7 +228,7 @@ class SemiImplicit(Integrator):
                                           lookahead, state.inv_m))
         return s * self.dt / max(self.control.n, 1)
 
-    def _sweeps(self, n, state, model, v0, w0, lookahead, accumulate, accel=None):
+    def _sweeps(self, n, state, model, v0, w0, lookahead, accumulate, accel=None, alpha=None):
         v = v0.copy()
         w = None if w0 is None else w0.copy()
         h = self.dt / n
@@ -258,6 +259,8 @@ class SemiImplicit(Integrator):
         for _ in range(n):
             if accel is not None:
                 v += h * accel
+            if alpha is not None and w is not None:
+                w += h * alpha  # explicit pair torques (contact kicks)
             if iterate:
                 store[:] = 0.0
                 wstore[:] = 0.0
@@ -360,9 +363,11 @@ class SemiImplicit(Integrator):
         cw = 0.0 if w is None else relative_l2(w, w_prev, self.control.omega_floor)
         return cv < tol and cw < tol
 
-    def _solve_lagged(self, n, state, model, v0, w0, lookahead, accumulate, accel=None):
+    def _solve_lagged(self, n, state, model, v0, w0, lookahead, accumulate, accel=None,
+                      alpha=None):
         """Picard iteration for velocity-dependent resistances."""
-        v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate, accel)
+        v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate, accel,
+                                   alpha)
         keep_v, keep_w = state.velocities, state.omegas
         try:
             for it in range(self.max_picard):
@@ -378,27 +383,38 @@ class SemiImplicit(Integrator):
                 if change < self.picard_tolerance:
                     break
                 v, w, extra = self._sweeps(n, state, model, v0, w0, lookahead, accumulate,
-                                           accel)
+                                           accel, alpha)
         finally:
             state.velocities, state.omegas = keep_v, keep_w
         return v, w, extra
 
     def step(self, state, model, want_pair_forces: bool = False) -> StepInfo:
         dt = self.dt
-        model.prepare(state)
+        lookahead = dt if self.implicit_repulsion else 0.0
+        contacts = bool(getattr(model, "kick_laws", None))
+        if contacts:
+            model.prepare(state, lookahead)
+        else:
+            model.prepare(state)
         v0 = state.velocities
         bf = model.body_force(state)
         accel = None if bf is None else bf * state.inv_m[:, None]
         w0 = state.omegas
-        lookahead = dt if self.implicit_repulsion else 0.0
         solve = self._solve_lagged if model.velocity_dependent else self._sweeps
+        kicks = [accel, None]
 
         def run(n):
-            return solve(n, state, model, v0, w0, lookahead, want_pair_forces, accel)
+            return solve(n, state, model, v0, w0, lookahead, want_pair_forces, *kicks)
 
+        if contacts:
+            kicks[:] = contact_kicks(model, state, accel)
         stiffness = self._stiffness(model, state, lookahead) if isinstance(
             self.control, MonitoredControl) else 0.0
         res, spent, checked = self.control.solve(run, stiffness)
+        if contacts:
+            res, spent, checked = solve_slip(model, state, self.control, run, stiffness, kicks,
+                                             accel, res, spent, checked, lookahead)
+            model.advance_history(state, res.v, res.w, dt)
         state.velocities[:] = res.v
         if w0 is not None:
             state.omegas[:] = res.w
@@ -406,6 +422,8 @@ class SemiImplicit(Integrator):
         if want_pair_forces:
             self.pair_force = imp / dt
             self.wall_force = wimp / dt
+            if contacts and len(model.kick) == len(imp):
+                self.pair_force = self.pair_force + model.kick
         lx, ly, lz = state.box.lengths
         advance_le_offset(state, model.boundary, dt)  # wrap with the offset at t + dt
         off, dv = le_params(state, model.boundary)

@@ -34,6 +34,15 @@ never by name:
 ``body_force``
     Adds an explicit force [force] per particle (gravity, a probe force).
 
+``pair_kick`` (explicit, any direction)
+    Adds a force vector [force] on i from j, acting at the contact point, to a
+    per-pair array (n, 3); the torques follow from the pair form (``-l_i e x F``
+    on i, ``-l_j e x F`` on j), so momentum is conserved. Laws with this role
+    (frictional contacts) also carry history: ``begin_step(pairs, state,
+    lookahead)`` once per step before the other roles, ``update_slip`` and
+    ``advance_history`` after the solve, ``state_dict``/``load_state_dict``
+    (see :mod:`lubdyn.interactions.contact`).
+
 Interactions whose resistances depend on the velocities (non-Newtonian laws) set
 ``velocity_dependent = True``: the semi-implicit sweep then lags the coefficients
 and iterates (Picard) until they change by less than its tolerance.
@@ -56,7 +65,9 @@ PAIR_FORCE = "pair_force"
 WALL_RESISTANCE = "wall_resistance"
 WALL_FORCE = "wall_force"
 BODY_FORCE = "body_force"
-ROLES = frozenset({PAIR_RESISTANCE, PAIR_FORCE, WALL_RESISTANCE, WALL_FORCE, BODY_FORCE})
+PAIR_KICK = "pair_kick"
+ROLES = frozenset({PAIR_RESISTANCE, PAIR_FORCE, WALL_RESISTANCE, WALL_FORCE, BODY_FORCE,
+                   PAIR_KICK})
 
 
 @attrs.define(eq=False)
@@ -248,6 +259,11 @@ class Interaction(abc.ABC):
         role ``body_force``."""
         raise NotImplementedError
 
+    def add_pair_kick(self, pairs, state, out: np.ndarray) -> None:
+        """Add the explicit force vector [force] on i from j of each pair (at the
+        contact point) to ``out`` (shape (n, 3)); role ``pair_kick``."""
+        raise NotImplementedError
+
 
 def check_interaction(obj) -> None:
     """Type-check a component handed over by a plugin or a user.
@@ -270,6 +286,7 @@ def check_interaction(obj) -> None:
         raise TypeError(f"{obj.name}: unknown roles {sorted(unknown)}; known: {sorted(ROLES)}")
     for role, method in ((PAIR_RESISTANCE, "add_pair_resistance"), (PAIR_FORCE, "add_pair_force"),
                          (WALL_RESISTANCE, "add_wall_resistance"),
-                         (WALL_FORCE, "add_wall_force"), (BODY_FORCE, "add_body_force")):
+                         (WALL_FORCE, "add_wall_force"), (BODY_FORCE, "add_body_force"),
+                         (PAIR_KICK, "add_pair_kick")):
         if role in obj.roles and getattr(type(obj), method) is getattr(Interaction, method):
             raise TypeError(f"{obj.name} declares role {role!r} but does not implement {method}")

@@ -896,6 +896,9 @@ def resolve(raw: Mapping, base_dir: Path) -> tuple[dict, dict]:
     obs_tables = raw.get("observables")
     if obs_tables is None:
         obs_tables = _default_observables(boundary)
+        if any("pair_kick" in REGISTRIES["interactions"].get(t["type"]).roles
+               for t in resolved["interactions"]):
+            obs_tables.append({"type": "contacts"})  # contact stress and numbers
     if isinstance(obs_tables, Mapping):
         obs_tables = [obs_tables]
     if not isinstance(obs_tables, list):

@@ -1,0 +1,274 @@
+"""Frictional contacts between particles: spring-dashpot, Coulomb slip, critical load.
+
+Two spheres touch when their surface gap ``s`` falls below the roughness length
+``delta_c a_e`` (``a_e = 2 a_i a_j/(a_i + a_j)``; asperities meet before the smooth
+surfaces would). At a contact (Cundall and Strack 1979, as used for suspensions by
+Mari, Seto, Morris and Denn, J. Rheol. 58, 1693, 2014):
+
+* normal: a linear spring ``F_n = k_n (delta_c a_e - s)`` [force] (repulsive, along
+  e) and a dashpot ``-gamma_n v_n``;
+* tangential: a spring ``-k_t xi`` on the stretch ``xi`` [length], the time
+  integral of the relative surface velocity ``u`` while the contact lasts, kept in
+  the tangent plane, and a dashpot ``-gamma_t u``;
+* Coulomb: ``|F_t| <= mu F_n``. A contact whose tangential force would exceed it
+  slides with ``|F_t| = mu F_n``, and its spring is cut back to ``k_t |xi| = mu F_n``;
+* critical load model (Seto et al., PRL 111, 218301, 2013; Mari et al. 2014):
+  friction acts only at contacts with ``F_n > f_cl``; others are frictionless
+  (normal force only). ``f_cl = 0`` is constant friction, ``mu = 0`` frictionless.
+
+``F_n`` in the Coulomb and critical-load tests is the normal spring force at the
+start of the step. Lubrication keeps acting at the gap ``s`` (its own
+regularisation), so contact begins where the lubrication resistance is still
+finite, as with the regularised lubrication of Mari et al.; the default
+``delta_c = 1e-3`` is their regularisation length.
+
+How the law enters the semi-implicit step (see docs/friction.md): the normal spring
+is a ``pair_force`` with stiffness ``k_n`` (implicit through the integrator's
+lookahead), the dashpots add to ``squeeze`` and ``shear``, and the tangential spring
+is backward Euler, ``F_t = -k_t (xi + h u')``: it adds ``k_t h`` to ``shear``
+(``h`` the lookahead, ``dt``) and an explicit ``pair_kick`` ``-k_t xi`` (a sliding
+contact: its Coulomb force and no implicit part). After the solve the integrator
+switches the sticking contacts whose force would leave the Coulomb cone to sliding
+and solves again (they never switch back within a step), then the stretches are
+advanced with the converged velocities and stored by particle pair
+(:mod:`lubdyn.interactions.contact_history`).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import attrs
+import numpy as np
+
+from ..errors import SceneError
+from ..units import param
+from ._validators import non_negative, positive
+from .base import PAIR_FORCE, PAIR_KICK, PAIR_RESISTANCE, Interaction
+from .contact_history import ContactHistory
+from .contact_kernels import (
+    add_at_contacts,
+    add_vectors_at_contacts,
+    cap_to_cone,
+    contact_velocities,
+    project_tangential,
+)
+
+
+class _StepContacts:
+    """The contacts of the current step (indices into the pair geometry) and their
+    per-contact arrays; rebuilt by :meth:`FrictionalContact.begin_step`."""
+
+    def __init__(self):
+        self.k = np.zeros(0, np.int64)
+        self.fn = np.zeros(0)          # normal spring force at the start [force]
+        self.fric = np.zeros(0, bool)  # friction acts (mu > 0 and F_n > f_cl)
+        self.slide = np.zeros(0, bool)
+        self.xi = np.zeros((0, 3))     # spring stretch, pair orientation [length]
+        self.slide_force = np.zeros((0, 3))
+        self.lookahead = 0.0
+        self.n_particles = 0
+        self.record = None             # the last step's contact forces (observables)
+
+
+@attrs.frozen
+class FrictionalContact(Interaction):
+    """Frictional particle contacts (registered as ``type = "contact"``).
+
+    Parameters
+    ----------
+    kn : normal spring stiffness k_n [force/length]
+    kt : tangential spring stiffness k_t [force/length] (default ``kn / 2``)
+    mu : friction coefficient [dimensionless] (0: frictionless contacts)
+    f_cl : critical load F_CL [force]: friction only where ``F_n > f_cl`` (0:
+        constant friction)
+    gamma_n, gamma_t : normal and tangential dashpots [force/velocity] (default 0;
+        the lubrication already damps)
+    delta_c : roughness length, in units of a_e [dimensionless] (default 1e-3)
+
+    Examples
+    --------
+    Two spheres a tenth of the roughness length apart push each other apart with
+    ``k_n (delta_c - s)``:
+
+    >>> import numpy as np
+    >>> from lubdyn import Box, State
+    >>> from lubdyn.geometry import PairGeometry
+    >>> from lubdyn.interactions import PairForces
+    >>> from lubdyn.interactions.contact import FrictionalContact
+    >>> st = State.from_arrays([[5, 5, 5], [7.0001, 5, 5]], radii=1.0, box=Box((20,) * 3))
+    >>> g = PairGeometry()
+    >>> g.update(st, np.array([1]), np.array([0]), 1, 3.0, np.inf, 0.0)
+    >>> law = FrictionalContact(kn=1e4, mu=0.5, delta_c=1e-3)
+    >>> law.begin_step(g, st, 0.0)
+    >>> out = PairForces.zeros(1)
+    >>> law.add_pair_force(g, st, out)
+    >>> round(float(out.force[0]), 6), float(out.stiffness[0])
+    (9.0, 10000.0)
+    """
+
+    roles: ClassVar[frozenset[str]] = frozenset({PAIR_FORCE, PAIR_RESISTANCE, PAIR_KICK})
+
+    kn: float = param("stiffness", converter=float, validator=positive,
+                      doc="normal spring stiffness k_n")
+    kt: float | None = param("stiffness", default=None,
+                             converter=attrs.converters.optional(float),
+                             doc="tangential spring stiffness k_t (default kn/2)")
+    mu: float = param("dimensionless", default=1.0, converter=float, validator=non_negative,
+                      doc="friction coefficient (0: frictionless contacts)")
+    f_cl: float = param("force", default=0.0, converter=float, validator=non_negative,
+                        doc="critical load: friction only where F_n > f_cl (0: constant)")
+    gamma_n: float = param("damping", default=0.0, converter=float, validator=non_negative,
+                           doc="normal dashpot")
+    gamma_t: float = param("damping", default=0.0, converter=float, validator=non_negative,
+                           doc="tangential dashpot")
+    delta_c: float = param("dimensionless", default=1e-3, converter=float, validator=positive,
+                           doc="roughness length (contact below s = delta_c a_e)")
+    history: ContactHistory = attrs.field(init=False, factory=ContactHistory, eq=False,
+                                          repr=False)
+    _now: _StepContacts = attrs.field(init=False, factory=_StepContacts, eq=False, repr=False)
+
+    @property
+    def k_t(self) -> float:
+        """The tangential stiffness in use [force/length]."""
+        return 0.5 * self.kn if self.kt is None else self.kt
+
+    def check(self, field: str) -> None:
+        if self.kt is not None and not (np.isfinite(self.kt) and self.kt > 0):
+            raise SceneError(f"{field}.kt", f"must be a positive stiffness, got {self.kt}.")
+        if self.delta_c >= 0.5:
+            raise SceneError(f"{field}.delta_c", "the roughness length must be small against "
+                             f"the radius, got {self.delta_c} a_e.", "use e.g. 1e-3.")
+
+    def describe(self) -> dict:
+        names = ("kn", "kt", "mu", "f_cl", "gamma_n", "gamma_t", "delta_c")
+        return {"type": self.name, **{n: getattr(self, n) for n in names}}
+
+    def pair_reach(self) -> float:
+        return 2.0 + self.delta_c
+
+    def max_gap(self) -> float:
+        return self.delta_c
+
+    # -- once per step: the contacts and their history ----------------------------
+    def begin_step(self, pairs, state, lookahead: float) -> None:
+        """Find the contacts among ``pairs`` (gap below ``delta_c a_e``), their normal
+        spring force, whether friction acts, and their stretch from the history
+        (rotated into the current tangent plane and cut back to the Coulomb cone).
+        ``lookahead`` [time] is the implicit horizon of the tangential spring
+        (``dt`` in the semi-implicit step, 0 for explicit integrators)."""
+        now = self._now
+        n = pairs.n
+        s, ai, aj = pairs.s[:n], pairs.ai[:n], pairs.aj[:n]
+        depth = self.delta_c * 2.0 * ai * aj / (ai + aj) - s
+        k = np.flatnonzero(depth > 0.0).astype(np.int64)
+        now.k = k
+        now.fn = self.kn * depth[k]
+        now.fric = (now.fn > self.f_cl) & (self.mu > 0.0)
+        now.slide = np.zeros(len(k), bool)
+        now.slide_force = np.zeros((len(k), 3))
+        now.lookahead = float(lookahead)
+        now.n_particles = state.n
+        xi = self.history.match(pairs.i[k], pairs.j[k], state.n)
+        xi[~now.fric] = 0.0
+        xi = project_tangential(xi, pairs.e[k])
+        now.xi = cap_to_cone(xi, self.mu * now.fn / self.k_t)
+
+    # -- the roles -------------------------------------------------------------------
+    def add_pair_force(self, pairs, state, out) -> None:
+        now = self._now
+        add_at_contacts(now.k, now.fn, out.force)
+        add_at_contacts(now.k, np.full(len(now.k), self.kn), out.stiffness)
+
+    def add_pair_resistance(self, pairs, state, out) -> None:
+        now = self._now
+        if self.gamma_n:
+            add_at_contacts(now.k, np.full(len(now.k), self.gamma_n), out.squeeze)
+        stick = now.fric & ~now.slide
+        shear = np.where(stick, self.gamma_t + self.k_t * now.lookahead, 0.0)
+        add_at_contacts(now.k, shear, out.shear)
+
+    def add_pair_kick(self, pairs, state, out) -> None:
+        """Add the explicit tangential force on i from j [force] of each contact: the
+        spring ``-k_t xi`` if it sticks, its Coulomb force if it slides."""
+        now = self._now
+        f = np.where(now.slide[:, None], now.slide_force, -self.k_t * now.xi)
+        f[~now.fric] = 0.0
+        add_vectors_at_contacts(now.k, f, out)
+
+    # -- after the solve ---------------------------------------------------------------
+    def _velocities(self, pairs, vel, omg):
+        now = self._now
+        m = len(now.k)
+        vn = np.zeros(m)
+        ut = np.zeros((m, 3))
+        rot = omg is not None
+        contact_velocities(now.k, pairs.i, pairs.j, pairs.e, pairs.r, pairs.ai, pairs.aj,
+                           pairs.shift, vel, omg if rot else vel, rot, vn, ut)
+        return vn, ut
+
+    def _stick_force(self, ut):
+        now = self._now
+        return -self.k_t * (now.xi + now.lookahead * ut) - self.gamma_t * ut
+
+    def update_slip(self, pairs, state, vel, omg) -> int:
+        """Switch the sticking contacts whose tangential force at the solved
+        velocities exceeds ``mu F_n`` to sliding (force ``mu F_n`` along it); return
+        how many switched (the integrator then solves again)."""
+        now = self._now
+        cand = now.fric & ~now.slide
+        if not np.any(cand):
+            return 0
+        _, ut = self._velocities(pairs, vel, omg)
+        ft = self._stick_force(ut)
+        mag = np.linalg.norm(ft, axis=1)
+        limit = self.mu * now.fn
+        over = cand & (mag > limit * (1.0 + 1e-12))
+        if np.any(over):
+            now.slide[over] = True
+            now.slide_force[over] = ft[over] * (limit[over] / mag[over])[:, None]
+        return int(over.sum())
+
+    def advance_history(self, pairs, state, vel, omg, dt: float) -> None:
+        """Advance the stretches over the step with the solved velocities (sticking:
+        ``xi + dt u``; sliding: the stretch of the Coulomb force), cut them back to
+        the cone, store them by particle pair and keep the contact forces applied in
+        the step for the observables."""
+        now = self._now
+        k = now.k
+        vn, ut = self._velocities(pairs, vel, omg)
+        stick = now.fric & ~now.slide
+        ft = np.zeros((len(k), 3))
+        ft[stick] = self._stick_force(ut)[stick]
+        ft[now.slide] = now.slide_force[now.slide]
+        xi = np.zeros((len(k), 3))
+        xi[stick] = now.xi[stick] + dt * ut[stick]
+        xi[now.slide] = -now.slide_force[now.slide] / self.k_t
+        xi = cap_to_cone(xi, self.mu * now.fn / self.k_t)
+        fnormal = now.fn - (self.kn * now.lookahead + self.gamma_n) * vn
+        e = pairs.e[k]
+        i, j = pairs.i[k].copy(), pairs.j[k].copy()
+        # only frictional contacts carry a stretch worth keeping
+        keep = now.fric
+        self.history.store(i[keep], j[keep], xi[keep], state.n)
+        now.record = {"i": i, "j": j, "r": pairs.r[k].copy(), "e": e.copy(),
+                      "force": fnormal[:, None] * e + ft, "fn": now.fn.copy(),
+                      "ft": ft, "fric": now.fric.copy(), "slide": now.slide.copy(),
+                      "n_particles": state.n}
+
+    @property
+    def contact_record(self):
+        """The contacts of the last completed step: particle indices ``i, j``, centre
+        distance ``r``, normal ``e``, the contact force on i [force] (normal spring
+        and dashpot plus tangential), ``fn``, ``ft`` and the ``fric``/``slide``
+        flags; None before the first step."""
+        return self._now.record
+
+    # -- checkpoints ----------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """The contact history (bit-exact arrays)."""
+        return self.history.state_dict()
+
+    def load_state_dict(self, d: dict) -> None:
+        """Restore the contact history."""
+        self.history.load_state_dict(d)

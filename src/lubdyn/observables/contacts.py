@@ -1,0 +1,95 @@
+"""Contact observables: the contact part of the stress and the contact numbers.
+
+For every law that keeps a contact record (the frictional contacts of
+:mod:`lubdyn.interactions.contact`), the forces its contacts exerted in the sampled
+step give the contact stress, the Irving-Kirkwood virial of those forces alone
+(the convention of :mod:`lubdyn.observables.stress`):
+
+    sigma_c_ab = -(1/V) sum_contacts w F_a r_b        [force/length^2]
+
+with ``F`` the contact force on i (normal spring and dashpot plus tangential),
+``r = r_i - r_j`` and ``w`` the slab weight. ``eta_r_contact = sigma_c_xz / (eta
+gdot)``. The rest of the stress (``sigma_xz - sigma_c_xz``) is the hydrodynamic and
+repulsive part. Contact numbers per particle [dimensionless]: ``z_contact = 2
+n_contacts / N`` (all contacts), ``z_friction`` (contacts where friction acts,
+sticking or sliding) and ``z_sliding`` (sliding ones).
+
+A scene with a contact law gets this observable by default (``type =
+"contacts"``); without one it is never built and costs nothing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..units import Param
+from .base import Observable, SampleContext, bulk_slab
+from .stress import irving_kirkwood
+
+_COMP = ["xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"]
+
+
+def contact_records(model) -> list[dict]:
+    """The contact records of the model's laws for the last step (may be empty)."""
+    out = []
+    for it in getattr(model, "kick_laws", []):
+        rec = getattr(it, "contact_record", None)
+        if rec is not None:
+            out.append(rec)
+    return out
+
+
+class ContactStress(Observable):
+    """Contact stress ``sigma_c_ab``, ``eta_r_contact`` and the contact numbers
+    ``z_contact``, ``z_friction``, ``z_sliding`` (see the module docstring).
+
+    Parameters
+    ----------
+    every : sampling interval [steps]
+    margin : distance [length] excluded next to each wall (default Lz/4; the whole
+        box when periodic in z), as for ``stress``
+
+    Examples
+    --------
+    >>> from lubdyn.observables.contacts import ContactStress
+    >>> ContactStress(every=10).columns()[-4:]
+    ['eta_r_contact', 'z_contact', 'z_friction', 'z_sliding']
+    """
+
+    parameters = {"margin": Param("length", "excluded layer next to each wall")}
+
+    def __init__(self, every: int = 100, margin: float | None = None):
+        super().__init__(every)
+        self.margin = margin
+
+    def columns(self):
+        return [f"sigma_c_{c}" for c in _COMP] + ["eta_r_contact", "z_contact",
+                                                   "z_friction", "z_sliding"]
+
+    def sample(self, ctx: SampleContext, row: dict) -> dict:
+        st = ctx.state
+        lo, hi = bulk_slab(st.box, self.margin, st.box.periodic_z)
+        lx, ly, lz = st.box.lengths
+        sig = np.zeros((3, 3))
+        counts = np.zeros(3)
+        zero_v = np.zeros_like(st.positions)
+        zero_m = np.zeros(st.n)
+        for rec in contact_records(ctx.model):
+            if len(rec["i"]):
+                sig += irving_kirkwood(st.positions, zero_v, zero_m, rec["i"], rec["j"],
+                                       rec["r"], rec["e"], rec["force"], lo, hi, lx * ly, 0.0,
+                                       0.5 * (lo + hi), st.box.periodic_z)
+            counts += (len(rec["i"]), int(rec["fric"].sum()), int(rec["slide"].sum()))
+        out = {f"sigma_c_{c}": sig.flat[k] for k, c in enumerate(_COMP)}
+        rate = row.get("shear_rate_eff", np.nan)
+        if not np.isfinite(rate):
+            rate = ctx.shear_rate
+        d = ctx.viscosity * rate if rate and np.isfinite(rate) else np.nan
+        out["eta_r_contact"] = sig[0, 2] / d if d else np.nan
+        z = 2.0 * counts / max(st.n, 1)
+        out.update(z_contact=z[0], z_friction=z[1], z_sliding=z[2])
+        return out
+
+    def describe(self):
+        """Resolved parameters: ``every`` [steps] and ``margin`` [length]."""
+        return {**super().describe(), "margin": self.margin}
