@@ -100,11 +100,11 @@ def test_history_keyed_by_pair_and_orientation():
     xi = np.array([[0.0, 1.0, 2.0], [3.0, 0.0, 1.0]])
     h.store(np.array([5, 1]), np.array([2, 4]), xi, 10)
     # listed the other way round (as a rebuilt list may): the opposite stretch
-    got = h.match(np.array([4, 2, 7]), np.array([1, 5, 8]), 10)
+    got = h.match(np.array([4, 2, 7]), np.array([1, 5, 8]), 10)[0]
     np.testing.assert_array_equal(got, [-xi[1], -xi[0], [0, 0, 0]])
     h2 = ContactHistory()
     h2.load_state_dict(h.state_dict())
-    np.testing.assert_array_equal(h2.match(np.array([5]), np.array([2]), 10), xi[:1])
+    np.testing.assert_array_equal(h2.match(np.array([5]), np.array([2]), 10)[0], xi[:1])
 
 
 def test_projection_keeps_length_and_is_tangential():
@@ -230,7 +230,7 @@ def test_momentum_cone_and_tangency(seed, mu, f_cl, rotation):
         if len(law.history):
             kk = law._now.k
             e = model.geometry.e[kk][law._now.fric]
-            xi = law.history.match(model.geometry.i[kk], model.geometry.j[kk], s.n)
+            xi = law.history.match(model.geometry.i[kk], model.geometry.j[kk], s.n)[0]
             xi = xi[law._now.fric]
             assert np.all(np.abs(np.einsum("ca,ca->c", xi, e)) <= 1e-12 + 0.0)
     p1, L1 = totals()
@@ -242,15 +242,18 @@ def test_momentum_cone_and_tangency(seed, mu, f_cl, rotation):
 
 
 def test_explicit_integrator_gets_the_contact_forces():
-    """Euler sees the same normal spring (the pressed pair settles at F/k_n)."""
-    law = FrictionalContact(kn=KN, mu=0.5, delta_c=DELTA)
+    """Euler sees the same springs (the pressed pair settles at F/k_n and the
+    tangential spring holds the load; a tangential dashpot damps it)."""
+    law = FrictionalContact(kn=KN, mu=0.5, delta_c=DELTA, gamma_t=50.0)
     s = anchored_pair()
     model = ForceModel([BallMelroseLubrication(viscosity=1.0), law, Push(f=1.0, ft=0.2)],
                        BruteForce(skin=0.5))
     model.setup(s)
-    integ = Euler(1e-3)
-    for _ in range(3000):
+    integ = Euler(2e-3)
+    for _ in range(1500):
         integ.step(s, model)
     gap = np.linalg.norm(s.positions[0] - s.positions[1]) - 2.0
     assert gap == pytest.approx(DELTA - 1.0 / KN, abs=1e-7)
-    assert law.k_t * np.linalg.norm(law.history.xi[0]) == pytest.approx(0.2, rel=1e-3)
+    # at rest the contact force (spring normal and tangential) balances the load
+    np.testing.assert_allclose(law.contact_record["force"][0], [1.0, -0.2, 0.0], atol=1e-6)
+    assert np.abs(s.velocities[0]).max() < 1e-6

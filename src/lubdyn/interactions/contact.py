@@ -169,10 +169,15 @@ class FrictionalContact(Interaction):
         now.slide_force = np.zeros((len(k), 3))
         now.lookahead = float(lookahead)
         now.n_particles = state.n
-        xi = self.history.match(pairs.i[k], pairs.j[k], state.n)
+        xi, slide = self.history.match(pairs.i[k], pairs.j[k], state.n)
         xi[~now.fric] = 0.0
         xi = project_tangential(xi, pairs.e[k])
         now.xi = cap_to_cone(xi, self.mu * now.fn / self.k_t)
+        # a contact that slid goes on sliding, against its stretch, until it sticks
+        norm = np.linalg.norm(now.xi, axis=1)
+        now.slide = slide & now.fric & (norm > 0.0)
+        sl = now.slide
+        now.slide_force[sl] = -now.xi[sl] * (self.mu * now.fn[sl] / norm[sl])[:, None]
 
     # -- the roles -------------------------------------------------------------------
     def add_pair_force(self, pairs, state, out) -> None:
@@ -238,19 +243,25 @@ class FrictionalContact(Interaction):
         k = now.k
         vn, ut = self._velocities(pairs, vel, omg)
         stick = now.fric & ~now.slide
+        sl = now.slide
         ft = np.zeros((len(k), 3))
         ft[stick] = self._stick_force(ut)[stick]
-        ft[now.slide] = now.slide_force[now.slide]
+        ft[sl] = now.slide_force[sl]
         xi = np.zeros((len(k), 3))
         xi[stick] = now.xi[stick] + dt * ut[stick]
-        xi[now.slide] = -now.slide_force[now.slide] / self.k_t
-        xi = cap_to_cone(xi, self.mu * now.fn / self.k_t)
+        # sliding: the trial stretch from the Coulomb stretch; inside the cone the
+        # contact sticks again next step, outside it goes on sliding along the trial
+        xi[sl] = -now.slide_force[sl] / self.k_t + dt * ut[sl]
+        trial = np.linalg.norm(self.k_t * xi + self.gamma_t * ut, axis=1)
+        limit = self.mu * now.fn
+        next_slide = sl & (trial > limit)
+        xi = cap_to_cone(xi, limit / self.k_t)
         fnormal = now.fn - (self.kn * now.lookahead + self.gamma_n) * vn
         e = pairs.e[k]
         i, j = pairs.i[k].copy(), pairs.j[k].copy()
         # only frictional contacts carry a stretch worth keeping
         keep = now.fric
-        self.history.store(i[keep], j[keep], xi[keep], state.n)
+        self.history.store(i[keep], j[keep], xi[keep], state.n, next_slide[keep])
         now.record = {"i": i, "j": j, "r": pairs.r[k].copy(), "e": e.copy(),
                       "force": fnormal[:, None] * e + ft, "fn": now.fn.copy(),
                       "ft": ft, "fric": now.fric.copy(), "slide": now.slide.copy(),
