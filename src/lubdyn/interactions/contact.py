@@ -264,15 +264,15 @@ class FrictionalContact(Interaction):
         self.history.store(i[keep], j[keep], xi[keep], state.n, next_slide[keep])
         now.record = {"i": i, "j": j, "r": pairs.r[k].copy(), "e": e.copy(),
                       "force": fnormal[:, None] * e + ft, "fn": now.fn.copy(),
-                      "ft": ft, "fric": now.fric.copy(), "slide": now.slide.copy(),
+                      "ft": ft, "ut": ut, "fric": now.fric.copy(), "slide": now.slide.copy(),
                       "n_particles": state.n}
 
     @property
     def contact_record(self):
         """The contacts of the last completed step: particle indices ``i, j``, centre
         distance ``r``, normal ``e``, the contact force on i [force] (normal spring
-        and dashpot plus tangential), ``fn``, ``ft`` and the ``fric``/``slide``
-        flags; None before the first step."""
+        and dashpot plus tangential), ``fn``, ``ft``, the solved tangential velocity
+        ``ut`` and the ``fric``/``slide`` flags; None before the first step."""
         return self._now.record
 
     # -- checkpoints ----------------------------------------------------------------
