@@ -125,3 +125,41 @@ def test_history_survives_rebuilds_and_lees_edwards_wraps():
         rebuilds += int(nb.n_builds > builds)
     assert wraps >= 1 and rebuilds >= 1 and checked == 120
     assert loaded > 1e-5  # the slip loaded the spring
+
+
+# ---------------------------------------------------------------------- stability
+
+
+class _Contacts:
+    def __init__(self):
+        self.z = []
+
+    def __call__(self, sim):
+        rec = sim.model.kick_laws[0].contact_record if sim.model.kick_laws else None
+        self.z.append(0.0 if rec is None else 2.0 * rec["fric"].sum() / sim.state.n)
+
+
+def _stable_at_frictionless_dt(names, steps, dt=5e-3, z_min=0.5):
+    from lubdyn.studies import stability as S
+
+    for name in names:
+        watch = _Contacts()
+        row = S.run_rung(S.case_by_name(name, quick=True), "si_iterated", dt, steps=steps,
+                         monitor=watch)
+        assert row["stable"], f"{name}: {row['failure']}"
+        assert row["steps_run"] == steps and row["final_min_gap"] > 0
+        if name.startswith("friction_"):
+            assert max(watch.z) > z_min, f"{name}: hardly any frictional contacts"
+
+
+def test_frictional_scene_is_stable_at_the_frictionless_dt_smoke():
+    """The frictional phi = 0.52 box runs at the top rung of the ladder (dt = 5e-3),
+    where its frictionless twin runs (the slow test), with contacts forming."""
+    _stable_at_frictionless_dt(["friction_phi0.52_L8"], 250, z_min=0.1)
+
+
+@pytest.mark.slow
+def test_frictional_scenes_are_stable_at_the_frictionless_dt():
+    """Strain 1 at dt = 5e-3: phi 0.52 (with and without contacts) and 0.56."""
+    _stable_at_frictionless_dt(["frictionless_phi0.52_L8", "friction_phi0.52_L8",
+                                "friction_phi0.56_L8"], 3783)

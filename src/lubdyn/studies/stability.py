@@ -281,6 +281,10 @@ def cases(quick: bool = False) -> list[Case]:
                     max_steps=10_000 if quick else 400_000,
                     speed_limit=50.0 * _speed(fp, 1.0), h_eq=repulsion_equilibrium(fp),
                     from_above=True, settle_time=10.0))
+    from .friction_cases import frictional_suspensions  # docs/friction.md
+
+    for name, desc, scene, tags in frictional_suspensions(quick, GDOT, ETA, F0):
+        out.append(Case(name, desc, scene, strain=5.0, max_steps=susp_steps, tags=tags))
     for c in out:
         c.quick = quick
     return out
