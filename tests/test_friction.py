@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lubdyn import Box, State
-from lubdyn.boundaries import LeesEdwards
 from lubdyn.integrators import Euler, SemiImplicit
 from lubdyn.interactions import BODY_FORCE, BallMelroseLubrication, Interaction
 from lubdyn.interactions.contact import FrictionalContact
@@ -23,7 +22,7 @@ from lubdyn.interactions.contact_kernels import (
     project_tangential,
 )
 from lubdyn.model import ForceModel
-from lubdyn.neighbours import BruteForce, CellList
+from lubdyn.neighbours import BruteForce
 
 KN = 1e4
 DELTA = 1e-2

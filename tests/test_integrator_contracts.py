@@ -34,7 +34,7 @@ needs_threads = pytest.mark.skipif(_numba_threads() < 2, reason="numba allows on
 def test_builtin_lists_are_the_known_ones():
     assert BUILTIN_INTEGRATORS == ["euler", "semi_implicit", "semi_implicit_paper",
                                    "velocity_verlet"]
-    assert BUILTIN_OBSERVABLES == ["diagnostics", "momentum", "shear_rate", "stress",
+    assert BUILTIN_OBSERVABLES == ["contacts", "diagnostics", "momentum", "shear_rate", "stress",
                                    "velocity_profile", "wall_stress"]
 
 

@@ -67,6 +67,8 @@ KIND_UNITS: dict[str, str] = {
     "any": "any TOML value",
     "mass": "mass",
     "torque": "torque [force length]",
+    "stiffness": "stiffness [force/length]",
+    "damping": "damping [force/velocity]",
     "choice": "one of the listed strings",
 }
 # every kind lubdyn declares (lubdyn.units.KINDS): a vector of a scalar kind is three
