@@ -29,9 +29,9 @@ import numpy as np
 
 from ..units import Param
 from .base import Integrator, StepInfo
+from .contact_step import contact_kicks, solve_slip
 from .gap_limiter import limiter_would_act, projection_pass
 from .motion import advance_le_offset, advance_positions, le_params
-from .contact_step import contact_kicks, solve_slip
 from .pair_algebra import (
     max_stiffness,
     max_wall_stiffness,
