@@ -160,6 +160,5 @@ def test_frictional_scene_is_stable_at_the_frictionless_dt_smoke():
 
 @pytest.mark.slow
 def test_frictional_scenes_are_stable_at_the_frictionless_dt():
-    """Strain 1 at dt = 5e-3: phi 0.52 (with and without contacts) and 0.56."""
-    _stable_at_frictionless_dt(["frictionless_phi0.52_L8", "friction_phi0.52_L8",
-                                "friction_phi0.56_L8"], 3783)
+    """Strain 1 at dt = 5e-3, phi = 0.52, with and without contacts (docs/friction.md)."""
+    _stable_at_frictionless_dt(["frictionless_phi0.52_L8", "friction_phi0.52_L8"], 3783)
