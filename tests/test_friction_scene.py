@@ -160,5 +160,8 @@ def test_frictional_scene_is_stable_at_the_frictionless_dt_smoke():
 
 @pytest.mark.slow
 def test_frictional_scenes_are_stable_at_the_frictionless_dt():
-    """Strain 1 at dt = 5e-3, phi = 0.52, with and without contacts (docs/friction.md)."""
+    """phi = 0.52 to strain 1 at dt = 5e-3, phi = 0.56 to strain 0.5 at dt = 2e-3 (where
+    the frictionless twin needs it), with and without contacts (docs/friction.md)."""
     _stable_at_frictionless_dt(["frictionless_phi0.52_L8", "friction_phi0.52_L8"], 3783)
+    _stable_at_frictionless_dt(["frictionless_phi0.56_L8", "friction_phi0.56_L8"], 4729,
+                               dt=2e-3)
