@@ -125,6 +125,8 @@ def test_pressed_pair_reaches_the_spring_overlap():
     gap = np.linalg.norm(s.positions[0] - s.positions[1]) - 2.0
     assert gap == pytest.approx(DELTA - 1.0 / KN, abs=1e-8)
     assert law.contact_record["fn"][0] == pytest.approx(1.0, rel=1e-5)
+    # the spring carries F at F / (k_n delta_c) of its capacity
+    assert law.contact_record["load"][0] == pytest.approx(1.0 / (KN * DELTA), rel=1e-5)
 
 
 def test_below_the_coulomb_limit_the_pair_sticks():

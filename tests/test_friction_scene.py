@@ -37,7 +37,8 @@ def frictional_scene(steps=60, mu=1.0, contact=True) -> dict:
 def test_contact_columns_only_with_the_law():
     with_law = build_simulation(load_scene(frictional_scene()))
     without = build_simulation(load_scene(frictional_scene(contact=False)))
-    for c in ("sigma_c_xz", "eta_r_contact", "z_contact", "z_friction", "z_sliding"):
+    for c in ("sigma_c_xz", "eta_r_contact", "z_contact", "z_friction", "z_sliding",
+              "contact_load_max"):
         assert c in with_law.buffer.columns
         assert c not in without.buffer.columns
     assert with_law.model.kick_laws and not without.model.kick_laws

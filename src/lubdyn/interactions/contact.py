@@ -262,7 +262,10 @@ class FrictionalContact(Interaction):
         # only frictional contacts carry a stretch worth keeping
         keep = now.fric
         self.history.store(i[keep], j[keep], xi[keep], state.n, next_slide[keep])
+        ai, aj = pairs.ai[k], pairs.aj[k]
+        capacity = self.kn * self.delta_c * 2.0 * ai * aj / (ai + aj)
         now.record = {"i": i, "j": j, "r": pairs.r[k].copy(), "e": e.copy(),
+                      "load": now.fn / capacity,
                       "force": fnormal[:, None] * e + ft, "fn": now.fn.copy(),
                       "ft": ft, "ut": ut, "fric": now.fric.copy(), "slide": now.slide.copy(),
                       "n_particles": state.n}
@@ -272,7 +275,10 @@ class FrictionalContact(Interaction):
         """The contacts of the last completed step: particle indices ``i, j``, centre
         distance ``r``, normal ``e``, the contact force on i [force] (normal spring
         and dashpot plus tangential), ``fn``, ``ft``, the solved tangential velocity
-        ``ut`` and the ``fric``/``slide`` flags; None before the first step."""
+        ``ut``, the ``fric``/``slide`` flags and ``load``, the normal spring force as
+        a fraction of what the spring holds within the roughness layer,
+        ``F_n / (k_n delta_c a_e)`` (at 1 the surfaces touch); None before the first
+        step."""
         return self._now.record
 
     # -- checkpoints ----------------------------------------------------------------

@@ -12,7 +12,10 @@ with ``F`` the contact force on i (normal spring and dashpot plus tangential),
 gdot)``. The rest of the stress (``sigma_xz - sigma_c_xz``) is the hydrodynamic and
 repulsive part. Contact numbers per particle [dimensionless]: ``z_contact = 2
 n_contacts / N`` (all contacts), ``z_friction`` (contacts where friction acts,
-sticking or sliding) and ``z_sliding`` (sliding ones).
+sticking or sliding) and ``z_sliding`` (sliding ones). ``contact_load_max`` is the
+largest normal spring force as a fraction of what the spring holds within the
+roughness layer, ``F_n / (k_n delta_c a_e)``: near 1 the spring is too soft for the
+contact forces (the gap then closes; docs/friction.md).
 
 A scene with a contact law gets this observable by default (``type =
 "contacts"``); without one it is never built and costs nothing.
@@ -41,7 +44,8 @@ def contact_records(model) -> list[dict]:
 
 class ContactStress(Observable):
     """Contact stress ``sigma_c_ab``, ``eta_r_contact`` and the contact numbers
-    ``z_contact``, ``z_friction``, ``z_sliding`` (see the module docstring).
+    ``z_contact``, ``z_friction``, ``z_sliding`` and ``contact_load_max`` (see the
+    module docstring).
 
     Parameters
     ----------
@@ -52,8 +56,8 @@ class ContactStress(Observable):
     Examples
     --------
     >>> from lubdyn.observables.contacts import ContactStress
-    >>> ContactStress(every=10).columns()[-4:]
-    ['eta_r_contact', 'z_contact', 'z_friction', 'z_sliding']
+    >>> ContactStress(every=10).columns()[-5:]
+    ['eta_r_contact', 'z_contact', 'z_friction', 'z_sliding', 'contact_load_max']
     """
 
     parameters = {"margin": Param("length", "excluded layer next to each wall")}
@@ -64,7 +68,8 @@ class ContactStress(Observable):
 
     def columns(self):
         return [f"sigma_c_{c}" for c in _COMP] + ["eta_r_contact", "z_contact",
-                                                   "z_friction", "z_sliding"]
+                                                   "z_friction", "z_sliding",
+                                                   "contact_load_max"]
 
     def sample(self, ctx: SampleContext, row: dict) -> dict:
         st = ctx.state
@@ -72,6 +77,7 @@ class ContactStress(Observable):
         lx, ly, lz = st.box.lengths
         sig = np.zeros((3, 3))
         counts = np.zeros(3)
+        load = 0.0
         zero_v = np.zeros_like(st.positions)
         zero_m = np.zeros(st.n)
         for rec in contact_records(ctx.model):
@@ -80,6 +86,7 @@ class ContactStress(Observable):
                                        rec["r"], rec["e"], rec["force"], lo, hi, lx * ly, 0.0,
                                        0.5 * (lo + hi), st.box.periodic_z)
             counts += (len(rec["i"]), int(rec["fric"].sum()), int(rec["slide"].sum()))
+            load = max(load, float(rec["load"].max(initial=0.0)))
         out = {f"sigma_c_{c}": sig.flat[k] for k, c in enumerate(_COMP)}
         rate = row.get("shear_rate_eff", np.nan)
         if not np.isfinite(rate):
@@ -87,7 +94,7 @@ class ContactStress(Observable):
         d = ctx.viscosity * rate if rate and np.isfinite(rate) else np.nan
         out["eta_r_contact"] = sig[0, 2] / d if d else np.nan
         z = 2.0 * counts / max(st.n, 1)
-        out.update(z_contact=z[0], z_friction=z[1], z_sliding=z[2])
+        out.update(z_contact=z[0], z_friction=z[1], z_sliding=z[2], contact_load_max=load)
         return out
 
     def describe(self):
