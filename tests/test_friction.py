@@ -258,3 +258,15 @@ def test_explicit_integrator_gets_the_contact_forces():
     # at rest the contact force (spring normal and tangential) balances the load
     np.testing.assert_allclose(law.contact_record["force"][0], [1.0, -0.2, 0.0], atol=1e-6)
     assert np.abs(s.velocities[0]).max() < 1e-6
+
+
+def test_explicit_forces_without_any_pair_in_reach():
+    """A contact law in a dilute state (no pair in reach): total_forces still works."""
+    s = State.from_arrays([[5.0, 5, 5], [15.0, 15, 15]], radii=1.0,
+                          box=Box((30.0,) * 3, periodic_z=True))
+    model = ForceModel([FrictionalContact(kn=KN)], BruteForce(skin=0.5))
+    model.setup(s)
+    model.prepare(s)
+    f, t, pf, wf = model.total_forces(s, s.velocities, s.omegas, True)
+    np.testing.assert_array_equal(f, 0.0)
+    np.testing.assert_array_equal(t, 0.0)

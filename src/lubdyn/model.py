@@ -273,7 +273,7 @@ class ForceModel:
             force += kicks[0]
             if rot:
                 torque += kicks[1]
-            if store:
+            if store and pair_force is not None:
                 pair_force += self.kick
         bf = self.body_force(state)
         if bf is not None:
