@@ -270,3 +270,4 @@ def test_explicit_forces_without_any_pair_in_reach():
     f, t, pf, wf = model.total_forces(s, s.velocities, s.omegas, True)
     np.testing.assert_array_equal(f, 0.0)
     np.testing.assert_array_equal(t, 0.0)
+    assert pf is None  # no pairs: no pair forces (as without the contact law)
