@@ -20,6 +20,7 @@ from .interactions import (
     DLVORepulsion,
     WallLubrication,
 )
+from .interactions.contact import FrictionalContact
 from .interactions.near_field import NearFieldLubrication
 from .interactions.near_field_wall import NearFieldWallLubrication
 from .neighbours import BruteForce, CellList
@@ -38,6 +39,7 @@ from .registry import (
     neighbour_registry,
     observable_registry,
 )
+from .observables.contacts import ContactStress
 
 # the older names of the registries
 interactions = interaction_registry
@@ -49,13 +51,15 @@ _BUILTINS = {
     "interactions": [("lubrication", BallMelroseLubrication), ("repulsion", DLVORepulsion),
                      ("wall_lubrication", WallLubrication), ("constant_force", ConstantForce),
                      ("lubrication_near_field", NearFieldLubrication),
-                     ("wall_lubrication_near_field", NearFieldWallLubrication)],
+                     ("wall_lubrication_near_field", NearFieldWallLubrication),
+                     ("contact", FrictionalContact)],
     "integrators": [("semi_implicit", SemiImplicit), ("semi_implicit_paper", SemiImplicitPaper),
                     ("velocity_verlet", VelocityVerlet), ("euler", Euler)],
     "neighbours": [("cell_list", CellList), ("brute_force", BruteForce)],
     "observables": [("stress", IrvingKirkwoodStress), ("wall_stress", WallStress),
                     ("shear_rate", EffectiveShearRate), ("velocity_profile", VelocityProfile),
-                    ("diagnostics", Diagnostics), ("momentum", Momentum)],
+                    ("diagnostics", Diagnostics), ("momentum", Momentum),
+                    ("contacts", ContactStress)],
 }
 #: the scene names of the built-in components, by registry
 BUILTIN_NAMES = {kind: tuple(n for n, _ in entries) for kind, entries in _BUILTINS.items()}

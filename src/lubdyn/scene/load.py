@@ -129,8 +129,10 @@ def resolve_with_components(raw: Mapping, base_dir: Path) -> tuple[dict, dict, d
                                                   system=system)
 
     output = _resolve_output(raw)
+    contacts = any("pair_kick" in it.roles for it in inter_objs)
     resolved["observables"], obs_objs = resolve_observables(raw, boundary,
-                                                            output["sample_every"], system)
+                                                            output["sample_every"], system,
+                                                            contacts=contacts)
     resolved["run"] = _resolve_run(raw, flow["shear_rate"])
     resolved["output"] = output
     if system.deferred:  # a bare number an SI scene leaves ambiguous
