@@ -70,7 +70,7 @@ def test_threads_give_the_one_thread_result():
         runs.append((sim.state.positions.copy(), sim.state.omegas.copy(),
                      law.history.keys.copy(), law.history.xi.copy()))
     assert len(runs[0][2]) > 0
-    for x, y in zip(*runs):
+    for x, y in zip(*runs, strict=True):
         np.testing.assert_array_equal(x, y)
 
 

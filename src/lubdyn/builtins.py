@@ -32,6 +32,7 @@ from .observables import (
     VelocityProfile,
     WallStress,
 )
+from .observables.contacts import ContactStress
 from .registry import (
     REGISTRIES,
     integrator_registry,
@@ -39,7 +40,6 @@ from .registry import (
     neighbour_registry,
     observable_registry,
 )
-from .observables.contacts import ContactStress
 
 # the older names of the registries
 interactions = interaction_registry
