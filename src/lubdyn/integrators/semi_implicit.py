@@ -38,6 +38,7 @@ from .pair_algebra import (
     sweep_pairs_trans,
     sweep_walls,
 )
+from .warm_start import warm_start_for
 from .sweep_control import (
     CONTROLS,
     FixedControl,
@@ -112,6 +113,8 @@ class SemiImplicit(Integrator):
                                      "iteration tolerance, in units of gdot a"),
         "relaxation": Param("dimensionless", "over-relaxation weight omega, in (0, 2)"),
         "gap_aware": Param("boolean", "iterate until the gap limiter would not act"),
+        "warm_start": Param("boolean", "start the iteration from the previous step's "
+                            "impulses"),
     }
 
     def __init__(self, dt: float, tolerance: float = 1e-3, max_sweeps: int = 1024,
@@ -120,7 +123,7 @@ class SemiImplicit(Integrator):
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int | None = None,
                  iteration_tolerance: float | None = None, relaxation: float = 1.4,
-                 gap_aware: bool = True):
+                 gap_aware: bool = True, warm_start: bool = False):
         super().__init__(dt)
         for name, value in (("tolerance", tolerance), ("picard_tolerance", picard_tolerance),
                             ("iteration_tolerance", iteration_tolerance),
@@ -167,6 +170,8 @@ class SemiImplicit(Integrator):
         self.picard_tolerance = float(picard_tolerance)
         self.max_picard = int(max_picard)
         self.picard_iterations = 0
+        self.warm_start = bool(warm_start)
+        self._warm = warm_start_for(self)
 
     def setup(self, model, state) -> None:
         """Set the absolute floor of the sweep-control norms: ``1e-6`` of a velocity
@@ -201,13 +206,19 @@ class SemiImplicit(Integrator):
         return {**super().describe(), "control": self.control.describe(),
                 "implicit_repulsion": self.implicit_repulsion, "gap_limit": self.gap_limit,
                 "iterations": self.iterations, "iteration_tolerance": self.iteration_tolerance,
-                "relaxation": self.relaxation, "gap_aware": self.gap_aware}
+                "relaxation": self.relaxation, "gap_aware": self.gap_aware,
+                "warm_start": self.warm_start}
 
     def state_dict(self) -> dict:
-        return {"control": self.control.state_dict()}
+        d = {"control": self.control.state_dict()}
+        if self._warm is not None:
+            d["warm"] = self._warm.state_dict()
+        return d
 
     def load_state_dict(self, d: dict) -> None:
         self.control.load_state_dict(d.get("control", {}))
+        if self._warm is not None:
+            self._warm.load_state_dict(d.get("warm", {}))
 
     def _stiffness(self, model, state, lookahead) -> float:
         g = model.geometry
@@ -261,11 +272,15 @@ class SemiImplicit(Integrator):
             if iterate:
                 store[:] = 0.0
                 wstore[:] = 0.0
+            warm = self._warm if (iterate and n == 1) else None
+            if warm is not None:  # start from the previous step's impulses
+                warm.seed(g, gn, wl, wn, store, wstore, v, w, inv_m, state.inv_i)
+            first = 0 if warm is not None else 1  # a seeded state may converge at once
             cap = self.iterations
             it = -1
             while it + 1 < cap:
                 it += 1
-                if iterate and it > 0:
+                if iterate and it >= first:
                     v_prev = v.copy()
                     w_prev = None if w is None else w.copy()
                 if gn and coff is not None:
@@ -302,7 +317,7 @@ class SemiImplicit(Integrator):
                 self.iterations_done += 1
                 if not iterate:
                     continue
-                done = it > 0 and self._converged(v, v_prev, w, w_prev)
+                done = it >= first and self._converged(v, v_prev, w, w_prev)
                 dry_bound = None
                 if (done or it + 1 == cap) and self.gap_aware and lim > 0.0 and (gn or wn):
                     acts, b = limiter_would_act(self.dt, model, g, gn, wl, wn, v, inv_m,
@@ -318,6 +333,8 @@ class SemiImplicit(Integrator):
                         dry_bound = b  # these velocities need no projection
                 if done:
                     break
+            if warm is not None:
+                warm.keep(g, gn, wl, wn, store, wstore)
             if iterate and accumulate:
                 if gn:
                     imp += store[:, :3]
