@@ -13,13 +13,16 @@ the end of the previous step (pairs matched by their particle indices) leaves on
 the change of the impulses over one step to converge, which is small where the
 pair resistances change slowly.
 
-A seeded state is consistent: ``store`` holds the carried impulses and ``v`` (and
-``w``) are ``V0`` plus those impulses over the masses (and moments of inertia), so
-the first iteration takes back exactly what was put in. Pairs (or particle-wall
-pairs) that were not active in the previous step start from zero. A pair found in
-the other orientation (j, i) gets its impulse mirrored (linear impulse negated,
-angular impulses of i and j exchanged). Linear and angular momentum are conserved
-by the seeding, as by every pair update.
+What is carried per pair is the linear impulse ``P`` on i and the torque impulse
+``tau`` of the pump and twist terms; the angular impulses are rebuilt on the new
+geometry, ``Q_i = -l_i e x P - tau``, ``Q_j = -l_j e x P + tau``, so that every
+seeded pair impulse conserves linear and angular momentum about the current
+positions, like every pair update. A seeded state is consistent: ``store`` holds
+the seeded impulses and ``v`` (and ``w``) are ``V0`` plus those impulses over the
+masses (and moments of inertia), so the first iteration takes back exactly what
+was put in. Pairs (or particle-wall pairs) that were not active in the previous
+step start from zero; a pair found in the other orientation (j, i) gets ``P`` and
+``tau`` negated.
 
 Each kernel has a plain NumPy reference (``*_reference``) used by the tests.
 """
@@ -31,21 +34,21 @@ import numpy as np
 
 
 @nb.njit(cache=True)
-def carry_pair_impulses(n_old, old_i, old_j, old_store, n_new, new_i, new_j, n_particles,
-                        new_store):
-    """Copy ``old_store[k]`` of each old pair (i, j) to the new pair with the same
-    particles; new pairs without a match get zeros. Returns the number matched.
+def carry_pair_impulses(n_old, old_i, old_j, old_rec, n_new, new_i, new_j, n_particles,
+                        new_rec):
+    """Copy the record ``old_rec[k]`` of each old pair (i, j) to the new pair with the
+    same particles; new pairs without a match get zeros. Returns the number matched.
 
-    A match in the other orientation (new pair (j, i)) is mirrored: the linear
-    impulse on the first particle changes sign and the angular impulses of the two
-    particles (columns 3-5 and 6-8, if present) are exchanged."""
+    A record is the pair's linear impulse on i and (with rotation) its torque
+    impulse (see :func:`record_pair_impulses`); a match in the other orientation
+    (new pair (j, i)) gets both negated."""
     head = np.full(n_particles, -1, np.int64)
     nxt = np.empty(max(n_old, 1), np.int64)
     for k in range(n_old):
         i = old_i[k]
         nxt[k] = head[i]
         head[i] = k
-    ncol = new_store.shape[1]
+    ncol = new_rec.shape[1]
     found = 0
     for k in range(n_new):
         i = new_i[k]
@@ -53,59 +56,118 @@ def carry_pair_impulses(n_old, old_i, old_j, old_store, n_new, new_i, new_j, n_p
         m = head[i]
         while m >= 0 and old_j[m] != j:
             m = nxt[m]
+        sign = 1.0
+        if m < 0:
+            sign = -1.0
+            m = head[j]
+            while m >= 0 and old_j[m] != i:
+                m = nxt[m]
         if m >= 0:
             for c in range(ncol):
-                new_store[k, c] = old_store[m, c]
+                new_rec[k, c] = sign * old_rec[m, c]
             found += 1
-            continue
-        m = head[j]
-        while m >= 0 and old_j[m] != i:
-            m = nxt[m]
-        if m >= 0:
-            for c in range(3):
-                new_store[k, c] = -old_store[m, c]
-            if ncol == 9:
-                for c in range(3):
-                    new_store[k, 3 + c] = old_store[m, 6 + c]
-                    new_store[k, 6 + c] = old_store[m, 3 + c]
-            found += 1
-            continue
-        for c in range(ncol):
-            new_store[k, c] = 0.0
+        else:
+            for c in range(ncol):
+                new_rec[k, c] = 0.0
     return found
 
 
 @nb.njit(cache=True)
-def apply_pair_impulses(n, pi, pj, store, vel, omg, inv_m, inv_i, rotation):
-    """Add the stored pair impulses to the velocities (and angular velocities):
-    ``V_i += P/m_i``, ``V_j -= P/m_j``, ``w_i += Q_i/I_i``, ``w_j += Q_j/I_j``."""
+def record_pair_impulses(n, e, r, ai, aj, store, rec, rotation):
+    """The geometry-free part of each pair's impulses: the linear impulse ``P`` on i
+    and, with rotation, the torque impulse ``tau`` of the pump and twist terms,
+    from the stored ``(P, Q_i, Q_j)`` with ``Q_i = -l_i e x P - tau``,
+    ``Q_j = -l_j e x P + tau``."""
+    for k in range(n):
+        for c in range(3):
+            rec[k, c] = store[k, c]
+        if rotation:
+            li = r[k] * ai[k] / (ai[k] + aj[k])
+            lj = r[k] - li
+            ex = e[k, 0]
+            ey = e[k, 1]
+            ez = e[k, 2]
+            px = store[k, 0]
+            py = store[k, 1]
+            pz = store[k, 2]
+            cx = ey * pz - ez * py
+            cy = ez * px - ex * pz
+            cz = ex * py - ey * px
+            d = 0.5 * (li - lj)
+            rec[k, 3] = 0.5 * (store[k, 6] - store[k, 3]) - d * cx
+            rec[k, 4] = 0.5 * (store[k, 7] - store[k, 4]) - d * cy
+            rec[k, 5] = 0.5 * (store[k, 8] - store[k, 5]) - d * cz
+
+
+@nb.njit(cache=True)
+def seed_pair_impulses(n, pi, pj, e, r, ai, aj, rec, store, vel, omg, inv_m, inv_i,
+                       rotation):
+    """Rebuild each pair's stored impulses from its record on the current geometry
+    (so every pair's impulse conserves linear and angular momentum about the
+    current positions) and add them to the velocities: ``V_i += P/m_i``,
+    ``V_j -= P/m_j``, ``w_i += Q_i/I_i``, ``w_j += Q_j/I_j``."""
     for k in range(n):
         i = pi[k]
         j = pj[k]
-        for c in range(3):
-            vel[i, c] += inv_m[i] * store[k, c]
-            vel[j, c] -= inv_m[j] * store[k, c]
+        px = rec[k, 0]
+        py = rec[k, 1]
+        pz = rec[k, 2]
+        store[k, 0] = px
+        store[k, 1] = py
+        store[k, 2] = pz
+        vel[i, 0] += inv_m[i] * px
+        vel[i, 1] += inv_m[i] * py
+        vel[i, 2] += inv_m[i] * pz
+        vel[j, 0] -= inv_m[j] * px
+        vel[j, 1] -= inv_m[j] * py
+        vel[j, 2] -= inv_m[j] * pz
         if rotation:
+            li = r[k] * ai[k] / (ai[k] + aj[k])
+            lj = r[k] - li
+            ex = e[k, 0]
+            ey = e[k, 1]
+            ez = e[k, 2]
+            cx = ey * pz - ez * py
+            cy = ez * px - ex * pz
+            cz = ex * py - ey * px
+            store[k, 3] = -li * cx - rec[k, 3]
+            store[k, 4] = -li * cy - rec[k, 4]
+            store[k, 5] = -li * cz - rec[k, 5]
+            store[k, 6] = -lj * cx + rec[k, 3]
+            store[k, 7] = -lj * cy + rec[k, 4]
+            store[k, 8] = -lj * cz + rec[k, 5]
             for c in range(3):
                 omg[i, c] += inv_i[i] * store[k, 3 + c]
                 omg[j, c] += inv_i[j] * store[k, 6 + c]
 
 
-def carry_pair_impulses_reference(old_i, old_j, old_store, new_i, new_j, ncol):
+def carry_pair_impulses_reference(old_i, old_j, old_rec, new_i, new_j):
     """NumPy reference of :func:`carry_pair_impulses` (a dictionary lookup)."""
-    table = {(int(a), int(b)): old_store[k] for k, (a, b) in enumerate(zip(old_i, old_j))}
-    out = np.zeros((len(new_i), ncol))
+    table = {(int(a), int(b)): old_rec[k] for k, (a, b) in enumerate(zip(old_i, old_j))}
+    out = np.zeros((len(new_i), old_rec.shape[1]))
     for k, (a, b) in enumerate(zip(new_i, new_j)):
         a, b = int(a), int(b)
         if (a, b) in table:
-            out[k] = table[(a, b)][:ncol]
+            out[k] = table[(a, b)]
         elif (b, a) in table:
-            s = table[(b, a)]
-            out[k, :3] = -s[:3]
-            if ncol == 9:
-                out[k, 3:6] = s[6:9]
-                out[k, 6:9] = s[3:6]
+            out[k] = -table[(b, a)]
     return out
+
+
+def seed_pair_impulses_reference(pi, pj, e, r, ai, aj, rec, vel, omg, inv_m, inv_i):
+    """NumPy reference of :func:`seed_pair_impulses` (with rotation): returns the
+    stored impulses and the new velocities and angular velocities."""
+    li = (r * ai / (ai + aj))[:, None]
+    lj = r[:, None] - li
+    p, tau = rec[:, :3], rec[:, 3:6]
+    c = np.cross(e, p)
+    store = np.hstack([p, -li * c - tau, -lj * c + tau])
+    v, w = vel.copy(), omg.copy()
+    np.add.at(v, pi, inv_m[pi, None] * p)
+    np.add.at(v, pj, -inv_m[pj, None] * p)
+    np.add.at(w, pi, inv_i[pi, None] * store[:, 3:6])
+    np.add.at(w, pj, inv_i[pj, None] * store[:, 6:9])
+    return store, v, w
 
 
 def carry_wall_impulses(old_p, old_w, old_store, new_p, new_w, n_particles):
@@ -138,7 +200,7 @@ class ImpulseWarmStart:
         """Forget the previous step (the next step starts from zero impulses)."""
         self.pi = np.zeros(0, np.int64)
         self.pj = np.zeros(0, np.int64)
-        self.store = np.zeros((0, 9))
+        self.rec = np.zeros((0, 6))
         self.wp = np.zeros(0, np.int64)
         self.ww = np.zeros(0, np.int64)
         self.wstore = np.zeros((0, 3))
@@ -147,11 +209,13 @@ class ImpulseWarmStart:
     def seed(self, g, gn, wl, wn, store, wstore, v, w, inv_m, inv_i) -> None:
         """Fill ``store``/``wstore`` with the carried impulses and add them to ``v``
         (and ``w``) in place, so that the iteration starts from a consistent state."""
+        rot = w is not None
         if gn and len(self.pi):
-            self.matched = carry_pair_impulses(len(self.pi), self.pi, self.pj, self.store,
-                                               gn, g.i, g.j, len(v), store)
-            apply_pair_impulses(gn, g.i, g.j, store, v, w if w is not None else v, inv_m,
-                                inv_i if inv_i is not None else inv_m, w is not None)
+            rec = np.empty((gn, self.rec.shape[1]))
+            self.matched = carry_pair_impulses(len(self.pi), self.pi, self.pj, self.rec,
+                                               gn, g.i, g.j, len(v), rec)
+            seed_pair_impulses(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, rec, store, v,
+                               w if rot else v, inv_m, inv_i if rot else inv_m, rot)
         if wn and len(self.wp):
             wstore[:wn] = carry_wall_impulses(self.wp, self.ww, self.wstore, wl.p[:wn],
                                               wl.wall[:wn], len(v))
@@ -159,9 +223,12 @@ class ImpulseWarmStart:
 
     def keep(self, g, gn, wl, wn, store, wstore) -> None:
         """Remember this step's pairs and converged impulses."""
+        rot = store.shape[1] == 9
         self.pi = np.array(g.i[:gn]) if gn else np.zeros(0, np.int64)
         self.pj = np.array(g.j[:gn]) if gn else np.zeros(0, np.int64)
-        self.store = np.array(store[:gn]) if gn else np.zeros((0, store.shape[1]))
+        self.rec = np.empty((gn, 6 if rot else 3))
+        if gn:
+            record_pair_impulses(gn, g.e, g.r, g.ai, g.aj, store, self.rec, rot)
         self.wp = np.array(wl.p[:wn]) if wn else np.zeros(0, np.int64)
         self.ww = np.array(wl.wall[:wn]) if wn else np.zeros(0, np.int64)
         self.wstore = np.array(wstore[:wn]) if wn else np.zeros((0, 3))
@@ -169,7 +236,7 @@ class ImpulseWarmStart:
     def state_dict(self) -> dict:
         """The carried lists and impulses (arrays), for checkpoints."""
         return {"n_pairs": int(len(self.pi)), "pi": self.pi, "pj": self.pj,
-                "store": self.store, "wp": self.wp, "ww": self.ww, "wstore": self.wstore}
+                "rec": self.rec, "wp": self.wp, "ww": self.ww, "wstore": self.wstore}
 
     def load_state_dict(self, d: dict) -> None:
         """Restore what :meth:`state_dict` saved (an empty dict: start from zero)."""
@@ -178,7 +245,7 @@ class ImpulseWarmStart:
             return
         self.pi = np.asarray(d["pi"], np.int64)
         self.pj = np.asarray(d["pj"], np.int64)
-        self.store = np.asarray(d["store"], float).reshape(len(self.pi), -1)
+        self.rec = np.asarray(d["rec"], float).reshape(len(self.pi), -1)
         self.wp = np.asarray(d["wp"], np.int64)
         self.ww = np.asarray(d["ww"], np.int64)
         self.wstore = np.asarray(d["wstore"], float).reshape(len(self.wp), 3)
