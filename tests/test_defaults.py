@@ -26,15 +26,16 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 #: the validated fast setting (docs/accuracy-cost.md, "validated")
 FAST = {"control": FixedControl, "n_sweep": 1, "iterations": 30, "iteration_tolerance": 1e-3,
-        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True}
+        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True, "warm_start": True}
 
 
 def _assert_fast(integ):
     assert type(integ.control) is FixedControl
     assert integ.control.n == FAST["n_sweep"]
     for k in ("iterations", "iteration_tolerance", "relaxation", "gap_aware",
-              "implicit_repulsion"):
+              "implicit_repulsion", "warm_start"):
         assert getattr(integ, k) == FAST[k], k
+    assert integ._warm is not None  # the default step starts from the last impulses
 
 
 def _small_scene(integrator: dict, phi: float = 0.4, rotation: bool = True) -> dict:
@@ -102,6 +103,7 @@ def test_the_paper_scheme_has_its_own_name():
     integ = SemiImplicitPaper(1e-4)
     assert type(integ.control) is PublishedControl
     assert integ.iterations == 1 and integ.implicit_repulsion is False
+    assert integ.warm_start is False and integ._warm is None
     assert integ.control.tolerance == 1e-3 and integ.control.max_sweeps == 1024
     scene = load_scene(_small_scene({"type": "semi_implicit_paper", "dt": 1e-4}))
     sim = build_simulation(scene)

@@ -28,7 +28,8 @@ class SemiImplicitPaper(SemiImplicit):
 
     Parameters are those of :class:`SemiImplicit`; only the defaults differ:
     ``control = "published"``, ``iterations = 1`` (one sweep per sub-step),
-    ``implicit_repulsion = False``, ``tolerance = 1e-3``, ``max_sweeps = 1024``.
+    ``implicit_repulsion = False``, ``tolerance = 1e-3``, ``max_sweeps = 1024``,
+    ``warm_start = False``.
     """
 
     def __init__(self, dt: float, tolerance: float = 1e-3, max_sweeps: int = 1024,
@@ -37,11 +38,11 @@ class SemiImplicitPaper(SemiImplicit):
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int = 1,
                  iteration_tolerance: float | None = None, relaxation: float = 1.4,
-                 gap_aware: bool = True):
+                 gap_aware: bool = True, warm_start: bool = False):
         super().__init__(dt, tolerance=tolerance, max_sweeps=max_sweeps, control=control,
                          implicit_repulsion=implicit_repulsion, n_sweep=n_sweep,
                          picard_tolerance=picard_tolerance, max_picard=max_picard,
                          max_interval=max_interval, velocity_scale=velocity_scale,
                          gap_limit=gap_limit, iterations=iterations,
                          iteration_tolerance=iteration_tolerance, relaxation=relaxation,
-                         gap_aware=gap_aware)
+                         gap_aware=gap_aware, warm_start=warm_start)

@@ -53,7 +53,7 @@ INTEGRATORS = {
                  "tolerance": 1e-3},
     "si_iterated": {"type": "semi_implicit", "dt": 1e-3, "control": "fixed",
                     "n_sweep": 1, "iterations": 30, "tolerance": 1e-3,
-                    "relaxation": 1.4, "gap_aware": True},
+                    "relaxation": 1.4, "gap_aware": True, "warm_start": False},
     "si_default": {"type": "semi_implicit", "dt": 1e-3},
     "si_paper_scheme": {"type": "semi_implicit_paper", "dt": 1e-4},
     "velocity_verlet": {"type": "velocity_verlet", "dt": 1e-4},
