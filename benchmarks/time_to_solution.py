@@ -3,13 +3,14 @@
 The Table 3 case (``examples/table3_fast.toml``: phi 0.40, N = 3129, box 32 a
 between walls, rc 3 a, the paper's pump form) is built with an integrator block
 holding only ``type = "semi_implicit"`` and ``dt``, and run from its fresh packing
-for a short strain in interleaved segments, one core, side by side with the
-previous default (the same block plus ``warm_start = false``, at its validated
-dt 5e-3). Each leg's CPU seconds per unit strain (median over the segments) is
-extrapolated to the full strain 10.56. The extrapolation is from the first strains
-after the fresh packing, which cost more iterations per step than the developed
-flow, so it is an upper estimate; the measured full runs are in
-docs/performance.md.
+(or from a given state, ``--state``: a ``final_state.npz`` or checkpoint of a
+developed run) for a short strain in interleaved segments, one core, side by side
+with the previous default (the same block plus ``warm_start = false``, at its
+validated dt 5e-3). Each leg's CPU seconds per unit strain (median over the
+segments) is extrapolated to the full strain 10.56. The iterations per step in
+the first strains after the fresh packing differ from those of the developed flow
+(fewer for the previous default, a few more for the warm-started one), so the
+extrapolation is an estimate; the measured full runs are in docs/performance.md.
 
     python benchmarks/time_to_solution.py benchmarks/results_time_to_solution.json \
         --dt 2e-2 --segments 5 --strain 0.05
@@ -33,11 +34,17 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET_STRAIN = 10.56
 
 
-def _scene(integrator: dict, pump: str) -> dict:
+def _scene(integrator: dict, pump: str, state: Path | None = None) -> dict:
     from lubdyn.scene.load import read_toml
 
     raw = read_toml(ROOT / "examples" / "table3_fast.toml")
     raw["interactions"][0]["pump_form"] = pump
+    if state is not None:
+        p = raw["particles"]
+        for k in ("phi", "min_gap", "seed", "initial_velocity"):
+            p.pop(k, None)
+        for k in ("positions", "velocities", "omegas"):
+            p[k] = str(state.resolve())
     raw["integrator"] = integrator
     raw["run"] = {"strain": TARGET_STRAIN}
     gdot = float(raw["flow"]["shear_rate"])
@@ -47,10 +54,11 @@ def _scene(integrator: dict, pump: str) -> dict:
     return raw
 
 
-def _leg(name: str, integrator: dict, pump: str):
+def _leg(name: str, integrator: dict, pump: str, state: Path | None):
     from lubdyn.scene import build_simulation, load_scene
 
-    sim = build_simulation(load_scene(_scene(integrator, pump), base_dir=ROOT / "examples"))
+    sim = build_simulation(load_scene(_scene(integrator, pump, state),
+                                      base_dir=ROOT / "examples"))
     return {"name": name, "integrator": integrator, "sim": sim, "segments": []}
 
 
@@ -80,13 +88,16 @@ def main(argv=None) -> int:
     ap.add_argument("--segments", type=int, default=5, help="timed segments per leg")
     ap.add_argument("--warmup", type=float, default=0.01, help="untimed strain first")
     ap.add_argument("--pump", default="paper", help="pump form of the lubrication law")
+    ap.add_argument("--state", type=Path, default=None,
+                    help="start from this state (.npz with positions, velocities, omegas)")
     args = ap.parse_args(argv)
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-    legs = [_leg("defaults", {"type": "semi_implicit", "dt": args.dt}, args.pump)]
+    legs = [_leg("defaults", {"type": "semi_implicit", "dt": args.dt}, args.pump, args.state)]
     if args.previous_dt > 0:
         legs.append(_leg("previous_default", {"type": "semi_implicit", "dt": args.previous_dt,
-                                               "warm_start": False}, args.pump))
+                                               "warm_start": False}, args.pump,
+                         args.state))
     load0 = os.getloadavg()
     for leg in legs:  # compile and leave the packing's first steps
         _segment(leg, args.warmup)
@@ -94,10 +105,11 @@ def main(argv=None) -> int:
     for _ in range(args.segments):
         for leg in legs:  # interleaved
             _segment(leg, args.strain)
-    out = {"case": "table3 (phi 0.40, N 3129, box 32, walls), from the fresh packing",
+    start = f"from {args.state}" if args.state else "from the fresh packing"
+    out = {"case": f"table3 (phi 0.40, N 3129, box 32, walls), {start}",
            "pump_form": args.pump, "target_strain": TARGET_STRAIN,
-           "note": "CPU s to strain 10.56 extrapolated from short segments after the "
-                   "fresh packing (an upper estimate: the start-up costs more iterations)",
+           "note": "CPU s to strain 10.56 extrapolated from short segments (an estimate; "
+                   "the measured full runs are in docs/performance.md)",
            "machine": {"platform": platform.platform(), "python": sys.version.split()[0],
                        "cpus": os.cpu_count(), "loadavg_start": load0,
                        "loadavg_end": os.getloadavg()},
