@@ -180,3 +180,23 @@ def test_warm_start_needs_fewer_iterations_for_the_same_step():
     assert np.abs(warm.state.velocities - cold.state.velocities).max() < 1e-4 * scale
     assert np.abs(warm.state.positions - cold.state.positions).max() < 1e-6
     assert warm.integrator.iterations_done < 0.75 * cold.integrator.iterations_done
+
+
+def test_a_reused_integrator_starts_a_new_simulation_from_zero_impulses():
+    """The warm start belongs to one simulation: an integrator object used again
+    for a fresh simulation gives the fresh integrator's trajectory bit for bit."""
+    from lubdyn.integrators import SemiImplicit as SI
+
+    d = example_scene("walls", n=60, phi=0.4, seed=4, rotation=True)
+    used = SI(5e-3)
+    a = build_simulation(load_scene(d))
+    a.integrator = used
+    a.run(steps=5)
+    b = build_simulation(load_scene(d))
+    b.integrator = used  # carries a's last impulses until set-up
+    b.run(steps=5)
+    c = build_simulation(load_scene(d))
+    c.integrator = SI(5e-3)
+    c.run(steps=5)
+    assert np.array_equal(b.state.velocities, c.state.velocities)
+    assert np.array_equal(b.state.positions, c.state.positions)

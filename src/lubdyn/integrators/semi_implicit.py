@@ -195,6 +195,8 @@ class SemiImplicit(Integrator):
         self._iter_wscale = rate
         self.control.omega_floor = self.control.velocity_floor / max(float(state.radii.mean()),
                                                                       1e-300)
+        if self._warm is not None:
+            self._warm.clear()  # a new simulation starts from zero impulses
 
     def remedy(self) -> str:
         if self.iterations > 1:
