@@ -143,7 +143,8 @@ def seed_pair_impulses(n, pi, pj, e, r, ai, aj, rec, store, vel, omg, inv_m, inv
 
 def carry_pair_impulses_reference(old_i, old_j, old_rec, new_i, new_j):
     """NumPy reference of :func:`carry_pair_impulses` (a dictionary lookup)."""
-    table = {(int(a), int(b)): old_rec[k] for k, (a, b) in enumerate(zip(old_i, old_j, strict=True))}
+    pairs = enumerate(zip(old_i, old_j, strict=True))
+    table = {(int(a), int(b)): old_rec[k] for k, (a, b) in pairs}
     out = np.zeros((len(new_i), old_rec.shape[1]))
     for k, (a, b) in enumerate(zip(new_i, new_j, strict=True)):
         a, b = int(a), int(b)
