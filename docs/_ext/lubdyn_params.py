@@ -57,6 +57,7 @@ KIND_UNITS: dict[str, str] = {
     "force-vectors": "forces, one 3-vector per particle",
     "viscosity": "viscosity [mass/(length time)]",
     "density": "density [mass/length^3]",
+    "stress": "stress [force/length^2]",
     "dimensionless": "dimensionless number",
     "integer": "integer",
     "integer-list": "list of integers",

@@ -6,6 +6,10 @@
 :class:`LeesEdwards`
     No walls: z is periodic and the image above moves with ``+gdot Lz`` along x
     (bulk simple shear without slip).
+
+Both impose a rate; ``Walls.stress_controlled(sigma, eta)`` and
+``LeesEdwards.stress_controlled(sigma, eta)`` impose the shear stress instead
+(:mod:`lubdyn.stress_control`).
 """
 
 from __future__ import annotations
@@ -52,6 +56,22 @@ class Walls:
         """Always False (the walls bound the box in z)."""
         return False
 
+    @staticmethod
+    def stress_controlled(shear_stress: float, viscosity: float, shear_rate=None):
+        """Massless walls driven by the total shear stress ``shear_stress``
+        [force/length^2] in a solvent of viscosity ``viscosity`` [mass/(length time)];
+        ``shear_rate`` [1/time] is the reference rate (default ``sigma / eta``). See
+        :class:`lubdyn.stress_control.StressWalls`.
+
+        >>> from lubdyn import Walls
+        >>> Walls.stress_controlled(1.0, 4.0).shear_rate
+        0.25
+        """
+        from .stress_control import StressWalls
+
+        return StressWalls(shear_stress=shear_stress, viscosity=viscosity,
+                           shear_rate=shear_rate)
+
 
 @attrs.frozen
 class LeesEdwards:
@@ -83,3 +103,26 @@ class LeesEdwards:
     def periodic_z(self) -> bool:
         """Always True (the box is periodic in z)."""
         return True
+
+    def current_shear_rate(self) -> float:
+        """The rate gdot [1/time] of the coming step (constant here; stress control
+        changes it)."""
+        return self.shear_rate
+
+    @staticmethod
+    def stress_controlled(shear_stress: float, viscosity: float, shear_rate=None,
+                          gain: float = 0.5, every: int = 1):
+        """Lees-Edwards images whose rate follows the total shear stress
+        ``shear_stress`` [force/length^2] (viscosity ``viscosity`` [mass/(length
+        time)]; ``shear_rate`` [1/time] is the initial rate, default ``sigma / eta``;
+        ``gain`` and ``every`` set the feedback). See
+        :class:`lubdyn.stress_control.StressLeesEdwards`.
+
+        >>> from lubdyn import LeesEdwards
+        >>> LeesEdwards.stress_controlled(1.0, 4.0).current_shear_rate()
+        0.25
+        """
+        from .stress_control import StressLeesEdwards
+
+        return StressLeesEdwards(shear_stress=shear_stress, viscosity=viscosity,
+                                 shear_rate=shear_rate, gain=gain, every=every)

@@ -19,6 +19,7 @@ from .observables import (
     IrvingKirkwoodStress,
     Momentum,
     Observable,
+    StressControlled,
     VelocityProfile,
     WallStress,
 )
@@ -44,5 +45,6 @@ for _name, _cls in [("cell_list", CellList), ("brute_force", BruteForce)]:
     neighbours.add(_name, _cls, origin="built-in")
 for _name, _cls in [("stress", IrvingKirkwoodStress), ("wall_stress", WallStress),
                     ("shear_rate", EffectiveShearRate), ("velocity_profile", VelocityProfile),
-                    ("diagnostics", Diagnostics), ("momentum", Momentum)]:
+                    ("diagnostics", Diagnostics), ("momentum", Momentum),
+                    ("stress_control", StressControlled)]:
     observables.add(_name, _cls, origin="built-in")

@@ -254,6 +254,9 @@ class ForceModel:
                                      omg if rot else vel, rot, force, torque, store,
                                      pair_force)
         wall_force = None
+        wall_ctl = getattr(self.boundary, "wall_control", None)
+        if wall_ctl is not None:  # stress-controlled walls: balanced at these velocities
+            wall_ctl.balance(self, vel)
         if self.has_wall_pairs and self.walls.n:
             w = self.walls
             wall_force = np.zeros((2, 3))

@@ -75,6 +75,7 @@ from .run_support import (
     _Trajectory,
     _unflatten,
 )
+from . import stress_control
 from .rundir import make_out_dir, refuse_existing
 from .scene import Scene, build_simulation, load_scene
 from .signals import StopSignals
@@ -83,7 +84,10 @@ __all__ = ["run_scene", "SUMMARY_COLUMNS", "OUTPUT_FILES"]
 
 #: sample columns averaged over the steady state in summary.json
 SUMMARY_COLUMNS = ("eta_r", "N1", "N2", "eta_r_in", "N1_in", "N2_in", "eta_r_wall",
-                   "shear_rate_eff", "slip", "n_sweep", "sweeps_spent", "n_neigh", "min_gap")
+                   "shear_rate_eff", "slip", "n_sweep", "sweeps_spent", "n_neigh", "min_gap",
+                   # stress control (observable stress_control)
+                   "shear_rate_in", "shear_stress_measured", "wall_velocity_bottom",
+                   "wall_velocity_top")
 
 OUTPUT_FILES = ("observables.csv", "observables.parquet", "summary.json", "trajectory.gsd",
                 "checkpoint.npz", "checkpoint.npz.prev", "final_state.npz",
@@ -166,6 +170,7 @@ class _Run:
         arrays = save_state_arrays(sim.state)
         values: dict = {}
         _flatten(sim.integrator.state_dict(), "integrator", arrays, values)
+        _flatten(stress_control.checkpoint_state(sim), "stress_control", arrays, values)
         for k, ob in enumerate(sim.observables):
             _flatten(ob.state_dict(), f"observable{k}", arrays, values)
         buf = sim.buffer.state_dict()
@@ -231,6 +236,7 @@ class _Run:
             raise LubdynError(f"cannot resume from {ck}: its sample columns differ.")
         sim.setup()
         sim.integrator.load_state_dict(_unflatten("integrator", arrays, meta))
+        stress_control.restore_state(sim, _unflatten("stress_control", arrays, meta))
         for k, ob in enumerate(sim.observables):
             ob.load_state_dict(_unflatten(f"observable{k}", arrays, meta))
         sim.buffer.load_state_dict({"data": arrays["samples"], "columns": sim.buffer.columns})
@@ -327,6 +333,7 @@ class _Run:
             "output_dir": str(self.out),
             "scene": self.scene.resolved,
         }
+        s.update(stress_control.summary_fields(sim))
         if error:
             s["error"] = error
         s.update(self.extra)

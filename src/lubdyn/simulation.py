@@ -30,6 +30,7 @@ from .errors import InstabilityError
 from .model import ForceModel
 from .neighbours import CellList
 from .observables.base import Observable, SampleContext
+from .stress_control import control_of
 
 BASE_COLUMNS = ["step", "time", "strain"]
 
@@ -171,6 +172,7 @@ class Simulation:
         self.viscosity = float(viscosity)
         lz = state.box.lengths[2]
         self.shear_rate = boundary.input_shear_rate(lz) if boundary is not None else 0.0
+        self.control = control_of(boundary)  # stress control: it updates shear_rate
         if speed_limit is None:
             ref = abs(self.shear_rate) * lz
             speed_limit = 50.0 * ref if ref > 0 else math.inf
@@ -212,6 +214,8 @@ class Simulation:
         if isinstance(self.boundary, LeesEdwards) and not st.box.periodic_z:
             raise ValueError("Lees-Edwards needs a box periodic in z")
         self.model.setup(st)
+        if self.control is not None:  # stress-controlled shear (lubdyn.stress_control)
+            self.control.setup(self)
         self.integrator.setup(self.model, st)
         for ob in self.observables:
             ob.setup(st, self.model)
@@ -237,7 +241,10 @@ class Simulation:
     @property
     def strain(self) -> float:
         """Accumulated shear strain ``gamma = gdot t`` [dimensionless] (0 without
-        shear), from the input shear rate gdot [1/time] and the time t [time]."""
+        shear), from the input shear rate gdot [1/time] and the time t [time];
+        with stress control the integral of the varying rate."""
+        if self.control is not None:
+            return self.control.strain
         return self.state.time * self.shear_rate
 
     @property
@@ -330,8 +337,8 @@ class Simulation:
         elif steps is not None:
             target = st.step + int(steps)
         elif strain is not None:
-            if not self.shear_rate:
-                raise ValueError("a run length in strain needs a shear rate")
+            if not self.shear_rate or self.control is not None:
+                raise ValueError("a run length in strain needs an imposed shear rate")
             target = st.step + int(math.ceil(strain / (abs(self.shear_rate) *
                                                        self.integrator.dt) - 1e-9))
         else:
@@ -358,8 +365,11 @@ class Simulation:
             while st.step < target:
                 nxt = st.step + 1
                 due = self._due(nxt)
-                want = any(ob.needs_pair_forces for ob in due)
+                want = any(ob.needs_pair_forces for ob in due) or (
+                    self.control is not None and self.control.wants_pair_forces(nxt))
                 info = self.integrator.step(st, self.model, want_pair_forces=want)
+                if self.control is not None:
+                    self.control.after_step(self)
                 self.last_info = info
                 self.sweeps_spent += info.sweeps_spent
                 self._check(info, exact=bool(due) or any(nxt % e == 0 for e in gap_readers))

@@ -49,6 +49,7 @@ Q_ = ureg.Quantity
 
 LENGTH, TIME, MASS, RATE, VELOCITY = "length", "time", "mass", "rate", "velocity"
 VISCOSITY, FORCE, TORQUE, DENSITY = "viscosity", "force", "torque", "density"
+STRESS = "stress"
 DIMENSIONLESS = "dimensionless"
 #: kinds that are not physical quantities
 INTEGER, BOOLEAN, STRING, CHOICE, ANY = "integer", "boolean", "string", "choice", "any"
@@ -64,11 +65,13 @@ KIND_DIMENSIONS: dict[str, tuple[int, int, int]] = {
     FORCE: (1, 1, -2),
     TORQUE: (2, 1, -2),
     DENSITY: (-3, 1, 0),
+    STRESS: (-1, 1, -2),
     DIMENSIONLESS: (0, 0, 0),
 }
 #: an SI unit of each kind, for messages
 SI_UNITS = {LENGTH: "um", TIME: "s", MASS: "kg", RATE: "1/s", VELOCITY: "m/s",
-            VISCOSITY: "Pa*s", FORCE: "N", TORQUE: "N*m", DENSITY: "kg/m^3"}
+            VISCOSITY: "Pa*s", FORCE: "N", TORQUE: "N*m", DENSITY: "kg/m^3",
+            STRESS: "Pa"}
 #: kinds a parameter may have: the physical ones, their vectors (``"force-vector"``:
 #: [x, y, z]; ``"force-vectors"``: a list of them), and the rest
 KINDS = (*KIND_DIMENSIONS, *(f"{k}-vector" for k in KIND_DIMENSIONS),
@@ -291,7 +294,8 @@ def to_reduced(value, kind: str, field: str, system: UnitSystem = REDUCED) -> fl
         miss = system.missing(si)
         hint = {"length": "give [particles] radius in SI (e.g. '1 um')",
                 "mass": "give [particles] density in SI (e.g. '1050 kg/m^3')",
-                "time": "give [flow] shear_rate in SI (e.g. '10 1/s'), or both [fluid] "
+                "time": "give [flow] shear_rate in SI (e.g. '10 1/s') or shear_stress "
+                        "with [fluid] viscosity in SI, or both [fluid] "
                         "viscosity and [particles] density"}
         raise SceneError(field, f"converting {value!r} needs the scene's "
                          f"{' and '.join(miss)} scale, which the scene does not fix.",

@@ -60,15 +60,19 @@ def with_rate_columns(df: pd.DataFrame, shear_rate_in: float) -> pd.DataFrame:
         Sample table with ``eta_r_wall`` and ``shear_rate_eff`` (otherwise it is
         returned unchanged).
     shear_rate_in : float
-        The input shear rate [1/time].
+        The input shear rate [1/time]; a ``shear_rate_in`` column (stress control:
+        the rate varies) takes precedence, sample by sample.
     """
     if "eta_r_wall" not in df.columns or "shear_rate_eff" not in df.columns \
             or "eta_r_wall_eff" in df.columns:
         return df
     wall = pd.to_numeric(df["eta_r_wall"], errors="coerce").to_numpy(np.float64)
     rate = pd.to_numeric(df["shear_rate_eff"], errors="coerce").to_numpy(np.float64)
+    if "shear_rate_in" in df.columns:
+        shear_rate_in = pd.to_numeric(df["shear_rate_in"], errors="coerce").to_numpy(np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        val = np.where(rate != 0.0, wall * float(shear_rate_in) / rate, np.nan)
+        val = np.where(rate != 0.0, wall * np.asarray(shear_rate_in, np.float64) / rate,
+                       np.nan)
     out = df.copy()
     pos = list(out.columns).index("eta_r_wall") + 1
     out.insert(pos, "eta_r_wall_eff", val)

@@ -80,7 +80,7 @@ def le_params(state, boundary):
     from ..boundaries import LeesEdwards
 
     if isinstance(boundary, LeesEdwards):
-        return state.le_offset, boundary.shear_rate * state.box.lengths[2]
+        return state.le_offset, boundary.current_shear_rate() * state.box.lengths[2]
     return 0.0, 0.0
 
 
@@ -89,7 +89,7 @@ def advance_le_offset(state, boundary, dt) -> None:
 
     if isinstance(boundary, LeesEdwards):
         lx, _, lz = state.box.lengths
-        off = state.le_offset + boundary.shear_rate * lz * dt
+        off = state.le_offset + boundary.current_shear_rate() * lz * dt
         state.le_offset = off - lx * np.floor(off / lx)
 
 

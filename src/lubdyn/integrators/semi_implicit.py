@@ -248,6 +248,9 @@ class SemiImplicit(Integrator):
             store = np.zeros((1, 9))
             wstore = np.zeros((1, 3))
         coff = g.block_offsets if (gn and getattr(model, "threads", 1) > 1) else None
+        wall_ctl = getattr(model.boundary, "wall_control", None)  # stress-controlled walls
+        if wall_ctl is not None:
+            wall_ctl.start_solve(model, v)
         if coff is not None:
             from .parallel_kernels import (
                 sweep_pairs_rot_parallel,
@@ -299,6 +302,8 @@ class SemiImplicit(Integrator):
                                 model.wres.tangential, model.wforces.force,
                                 model.wforces.stiffness, lookahead, h, v, inv_m, model.vwall,
                                 accumulate, wimp, wl.h, lim, relax, wstore)
+                if wall_ctl is not None:  # the wall velocities: Gauss-Seidel unknowns
+                    wall_ctl.wall_pass(model, v)
                 self.iterations_done += 1
                 if not iterate:
                     continue

@@ -16,6 +16,7 @@ from ..packing import generate_packing, random_velocities_linear_profile, spatia
 from ..simulation import Simulation
 from ..state import State
 from .load import Scene, load_scene
+from .stress import stress_boundary
 
 
 def _make(kind: str, table: dict, field: str):
@@ -46,8 +47,10 @@ def build_components(scene: Scene) -> dict:
     0.01
     """
     r = scene.resolved
-    boundary = {"walls": lambda g: Walls(g), "lees_edwards": lambda g: LeesEdwards(g),
-                "none": lambda g: None}[scene.boundary](scene.shear_rate)
+    boundary = stress_boundary(scene)  # [flow] shear_stress, else a rate
+    if boundary is None:
+        boundary = {"walls": lambda g: Walls(g), "lees_edwards": lambda g: LeesEdwards(g),
+                    "none": lambda g: None}[scene.boundary](scene.shear_rate)
     return {
         "interactions": [_make("interactions", t, f"interactions[{k}]")
                          for k, t in enumerate(r["interactions"])],

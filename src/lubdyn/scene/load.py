@@ -34,6 +34,7 @@ from ..packing import PHI_MAX, closest_pair
 from ..units import ANY, CHOICE, REDUCED, Param, UnitSystem, to_reduced
 from . import schema as S
 from .scales import scene_units
+from .stress import resolve_stress_flow, stress_observables
 
 _REQUIRED = S.REQUIRED
 _NUMERIC = S.NUMERIC
@@ -93,8 +94,8 @@ class Scene:
 
     @property
     def shear_rate(self) -> float:
-        """Imposed shear rate gdot [1/time] (0 without flow)."""
-        return float(self.resolved["flow"]["shear_rate"])
+        """Imposed shear rate gdot [1/time] (0 without flow or with stress control)."""
+        return float(self.resolved["flow"].get("shear_rate", 0.0))
 
     @property
     def dt(self) -> float:
@@ -834,6 +835,7 @@ def resolve(raw: Mapping, base_dir: Path) -> tuple[dict, dict]:
     if "viscosity" in fluid:
         _finite(fluid["viscosity"], "fluid.viscosity", positive=True)
     resolved["fluid"] = fluid
+    resolve_stress_flow(raw, flow, fluid, boundary)  # [flow] shear_stress (scene/stress.py)
 
     particles = _resolve_particles(raw, box, boundary, base_dir, arrays, system)
     resolved["particles"] = particles
@@ -895,7 +897,7 @@ def resolve(raw: Mapping, base_dir: Path) -> tuple[dict, dict]:
     output = _resolve_output(raw)
     obs_tables = raw.get("observables")
     if obs_tables is None:
-        obs_tables = _default_observables(boundary)
+        obs_tables = _default_observables(boundary) + stress_observables(flow)
     if isinstance(obs_tables, Mapping):
         obs_tables = [obs_tables]
     if not isinstance(obs_tables, list):
@@ -914,7 +916,7 @@ def resolve(raw: Mapping, base_dir: Path) -> tuple[dict, dict]:
         obs_res.append(res)
     resolved["observables"] = obs_res
 
-    resolved["run"] = _resolve_run(raw, flow["shear_rate"])
+    resolved["run"] = _resolve_run(raw, flow.get("shear_rate", 0.0))
     resolved["output"] = output
     if system.deferred:  # a bare number an SI scene leaves ambiguous
         raise system.deferred[0]

@@ -15,8 +15,11 @@ length      ``[units] length``; else ``[particles] radius`` (the   the radius ``
 mass        ``[units] mass``; else ``[particles] density`` (the    the density
             mass scale is then ``rho a^3``)
 time        ``[units] time``; else ``[flow] shear_rate`` (non-      the shear rate
-            zero; the time scale is ``1/gdot``); else ``[fluid]     (or the viscosity)
-            viscosity`` with the density (``rho a^2 / eta``)
+            zero; the time scale is ``1/gdot``); else ``[flow]      (or sigma / eta,
+            shear_stress`` with ``[fluid] viscosity`` (stress       or the viscosity)
+            control: the time scale is ``eta / sigma``); else
+            ``[fluid] viscosity`` with the density (``rho a^2 /
+            eta``)
 ==========  =====================================================  ==================
 
 So a sheared SI scene has ``a = 1``, density 1 (as every reduced scene by
@@ -154,8 +157,13 @@ def scene_units(raw: Mapping) -> UnitSystem:
     else:
         rate = _si_value(raw, "flow", "shear_rate", "rate")
         eta = _si_value(raw, "fluid", "viscosity", "viscosity")
+        stress = _si_value(raw, "flow", "shear_stress", "stress")
         if rate is not None:
             basis[2], set_by["time"] = (abs(rate), (0, 0, -1)), "flow.shear_rate"
+        elif stress is not None and eta is not None:
+            # stress control: the solvent's rate sigma / eta is 1 (time scale eta / sigma)
+            basis[2], set_by["time"] = (abs(stress) / eta, (0, 0, -1)), \
+                "flow.shear_stress / fluid.viscosity"
         elif eta is not None and basis[1] is not None:
             basis[2], set_by["time"] = (eta, KIND_DIMENSIONS["viscosity"]), "fluid.viscosity"
     if si_field is None:

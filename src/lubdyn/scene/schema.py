@@ -41,6 +41,8 @@ SECTIONS: dict[str, dict[str, tuple[str, object]]] = {
     },
     "flow": {
         "shear_rate": ("rate", 0.0),
+        # stress control instead of a rate (lubdyn.stress_control, scene/stress.py)
+        "shear_stress": ("stress", None),
     },
     "fluid": {
         "viscosity": ("viscosity", None),
