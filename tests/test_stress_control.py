@@ -18,7 +18,13 @@ from lubdyn.neighbours import BruteForce
 from lubdyn.observables import StressControlled, WallStress
 from lubdyn.runner import run_scene
 from lubdyn.scene import build_simulation, load_scene
-from lubdyn.stress_control import StressLeesEdwards, StressWalls, wall_update
+from lubdyn.stress_control import (
+    StressLeesEdwards,
+    StressWalls,
+    wall_pass_kernel,
+    wall_pass_reference,
+    wall_update,
+)
 from test_cli import tiny_scene, write_scene
 
 ETA = 8.46
@@ -37,6 +43,25 @@ def test_wall_update_solves_both_balances(k):
     top = kv[1] - k[1] * ut - c * (ut - ub) + sigma * area
     bot = kv[0] - k[0] * ub + c * (ut - ub) - sigma * area
     assert abs(top) < 1e-12 and abs(bot) < 1e-12
+
+
+@pytest.mark.parametrize("target", [np.nan, 0.37])
+@pytest.mark.parametrize("n", [0, 1, 9])
+def test_wall_pass_kernel_matches_reference(target, n):
+    rng = np.random.default_rng(n)
+    vel = rng.normal(size=(12, 3))
+    masses = rng.uniform(1, 3, 12)
+    wp = rng.integers(0, 12, n).astype(np.int64)
+    ww = rng.integers(0, 2, n).astype(np.int64)
+    kt = rng.uniform(0, 2, n)
+    vw = np.array([[-0.3, 0, 0], [0.5, 0, 0]])
+    v1, v2, w1, w2 = vel.copy(), vel.copy(), vw.copy(), vw.copy()
+    assert wall_pass_kernel(n, wp, ww, kt, v1, masses, target, 0.7, 9.0, 1.3, w1)
+    wall_pass_reference(wp, ww, kt, v2, masses, target, 0.7, 9.0, 1.3, w2)
+    assert np.allclose(v1, v2, rtol=1e-13, atol=1e-13)
+    assert np.allclose(w1, w2, rtol=1e-13, atol=1e-13)
+    if not np.isnan(target):
+        assert masses @ v1[:, 0] == pytest.approx(target, abs=1e-12)
 
 
 def test_free_wall_without_solvent_is_an_error():

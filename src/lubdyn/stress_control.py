@@ -54,13 +54,15 @@ from __future__ import annotations
 import math
 
 import attrs
+import numba as nb
 import numpy as np
 
 from .boundaries import LeesEdwards, Walls
 from .errors import LubdynError
 
-__all__ = ["StressControl", "StressWalls", "StressLeesEdwards", "checkpoint_state",
-           "restore_state", "summary_fields"]
+__all__ = ["StressControl", "StressWalls", "StressLeesEdwards", "wall_update",
+           "wall_pass_kernel", "wall_pass_reference", "checkpoint_state", "restore_state",
+           "summary_fields"]
 
 
 def _positive(name):
@@ -105,6 +107,68 @@ def wall_update(kt_sum, ktv_sum, sigma, area, c, u_mean):
     u_t = ((kb + c) * rt + c * rb) / det
     u_b = (c * rt + (kt + c) * rb) / det
     return float(u_b), float(u_t)
+
+
+@nb.njit(cache=True)
+def wall_pass_kernel(n, wp, ww, kt, vel, masses, p_target, sigma, area, c, vwall):
+    """Compiled :func:`wall_pass_reference`: balance both walls at ``vel`` (writes
+    ``vwall[:, 0]``) and, unless ``p_target`` is NaN, shift every x-velocity (walls
+    included) so that ``sum m v_x = p_target``. Returns False when nothing balances
+    the walls (no wall pairs and ``c = 0``)."""
+    kb = 0.0
+    ktop = 0.0
+    sb = 0.0
+    stop = 0.0
+    for k in range(n):
+        x = kt[k] * vel[wp[k], 0]
+        if ww[k] == 0:
+            kb += kt[k]
+            sb += x
+        else:
+            ktop += kt[k]
+            stop += x
+    rb = sb - sigma * area
+    rt = stop + sigma * area
+    if kb == 0.0 and ktop == 0.0:
+        if not c > 0.0:
+            return False
+        mean = 0.5 * (vwall[0, 0] + vwall[1, 0])
+        half = 0.5 * sigma * area / c
+        ub = mean - half
+        ut = mean + half
+    else:
+        det = ktop * kb + c * (ktop + kb)
+        if not det > 0.0:
+            return False
+        ut = ((kb + c) * rt + c * rb) / det
+        ub = (c * rt + (ktop + c) * rb) / det
+    delta = 0.0
+    if p_target == p_target:  # not NaN: the frame correction
+        p = 0.0
+        m = 0.0
+        for i in range(vel.shape[0]):
+            p += masses[i] * vel[i, 0]
+            m += masses[i]
+        if m > 0.0:
+            delta = (p_target - p) / m
+            for i in range(vel.shape[0]):
+                vel[i, 0] += delta
+    vwall[0, 0] = ub + delta
+    vwall[1, 0] = ut + delta
+    return True
+
+
+def wall_pass_reference(wp, ww, kt, vel, masses, p_target, sigma, area, c, vwall):
+    """Pure-NumPy reference of :func:`wall_pass_kernel` (for tests); same arguments
+    (``vel`` and ``vwall`` are changed in place)."""
+    k = np.bincount(ww, weights=kt, minlength=2)
+    kv = np.bincount(ww, weights=kt * vel[wp, 0], minlength=2)
+    ub, ut = wall_update(k, kv, sigma, area, c, 0.5 * (vwall[0, 0] + vwall[1, 0]))
+    delta = 0.0
+    if not np.isnan(p_target):
+        delta = (p_target - float(masses @ vel[:, 0])) / float(masses.sum())
+        vel[:, 0] += delta
+    vwall[0, 0], vwall[1, 0] = ub + delta, ut + delta
 
 
 @attrs.define(eq=False)
@@ -184,25 +248,26 @@ class StressControl:
         st = self._sim.state
         self._p_target = None if model.body_forces else float(st.masses @ v[:, 0])
 
-    def _balanced(self, model, v):
-        """(U_b, U_t) balancing both walls at the particle velocities ``v``."""
-        lx, ly, lz = self._sim.state.box.lengths
+    def _pass(self, model, v, shift: bool) -> None:
+        st = self._sim.state
+        lx, ly, lz = st.box.lengths
         area = lx * ly
-        if model.has_wall_pairs and model.walls.n:
-            wl = model.walls
-            kt = model.wres.tangential
-            k = np.bincount(wl.wall, weights=kt, minlength=2)
-            kv = np.bincount(wl.wall, weights=kt * v[wl.p, 0], minlength=2)
-        else:
-            k = kv = (0.0, 0.0)
-        return wall_update(k, kv, self.shear_stress, area, self.viscosity * area / lz,
-                           0.5 * float(model.vwall[0, 0] + model.vwall[1, 0]))
+        wn = model.walls.n if model.has_wall_pairs else 0
+        wl = model.walls
+        kt = model.wres.tangential if wn else np.zeros(0)
+        target = self._p_target if (shift and self._p_target is not None) else np.nan
+        ok = wall_pass_kernel(wn, wl.p if wn else np.zeros(0, np.int64),
+                              wl.wall if wn else np.zeros(0, np.int64), kt, v, st.masses,
+                              target, self.shear_stress, area, self.viscosity * area / lz,
+                              model.vwall)
+        if not ok:
+            wall_update((0.0, 0.0), (0.0, 0.0), self.shear_stress, area, 0.0, 0.0)  # raises
 
     def balance(self, model, vel) -> None:
         """Explicit integrators: set the wall velocities that balance both walls at
         the velocities the forces are evaluated at (the walls are massless, so their
         balance is algebraic; no lag, and the x-forces on the suspension cancel)."""
-        model.vwall[0, 0], model.vwall[1, 0] = self._balanced(model, vel)
+        self._pass(model, vel, shift=False)
 
     def wall_pass(self, model, v) -> None:
         """After a pass over the wall pairs: the wall velocities that balance both
@@ -211,16 +276,9 @@ class StressControl:
         included) that restores the suspension's x-momentum. The shift changes no
         relative velocity, so no force; it removes the one mode (a rigid
         translation of everything) that only the particles' inertia pins and that
-        Gauss-Seidel would relax slowly. Both are exact at convergence."""
-        st = self._sim.state
-        u_b, u_t = self._balanced(model, v)
-        delta = 0.0
-        if self._p_target is not None and st.n:
-            m = st.masses
-            delta = (self._p_target - float(m @ v[:, 0])) / float(m.sum())
-            v[:, 0] += delta
-        model.vwall[0, 0] = u_b + delta
-        model.vwall[1, 0] = u_t + delta
+        Gauss-Seidel would relax slowly. Both are exact at convergence. One compiled
+        pass (:func:`wall_pass_kernel`; NumPy reference :func:`wall_pass_reference`)."""
+        self._pass(model, v, shift=True)
 
     # -- around the step ------------------------------------------------------------------
     def wants_pair_forces(self, step: int) -> bool:
