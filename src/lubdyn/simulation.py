@@ -241,11 +241,9 @@ class Simulation:
     @property
     def strain(self) -> float:
         """Accumulated shear strain ``gamma = gdot t`` [dimensionless] (0 without
-        shear), from the input shear rate gdot [1/time] and the time t [time];
-        with stress control the integral of the varying rate."""
-        if self.control is not None:
-            return self.control.strain
-        return self.state.time * self.shear_rate
+        shear; with stress control the integral of the varying rate gdot [1/time])."""
+        c = self.control
+        return c.strain if c is not None else self.state.time * self.shear_rate
 
     @property
     def samples(self) -> pd.DataFrame:
