@@ -35,7 +35,7 @@ def test_builtin_lists_are_the_known_ones():
     assert BUILTIN_INTEGRATORS == ["euler", "semi_implicit", "semi_implicit_paper",
                                    "velocity_verlet"]
     assert BUILTIN_OBSERVABLES == ["diagnostics", "momentum", "shear_rate", "stress",
-                                   "velocity_profile", "wall_stress"]
+                                   "stress_control", "velocity_profile", "wall_stress"]
 
 
 @pytest.mark.parametrize("kind, boundary, laws", [
@@ -87,7 +87,9 @@ def test_adaptive_sweep_control_survives_a_checkpoint():
 
 @pytest.mark.parametrize("name", BUILTIN_OBSERVABLES)
 def test_builtin_observables_pass_their_contract(name):
-    sc = example_scene("walls")
+    # stress_control reads the stress controller: a stress-controlled scene
+    stress = {"flow": {"shear_stress": 1.0}} if name == "stress_control" else {}
+    sc = example_scene("walls", **stress)
     sc.pop("observables")   # the walled default set: shear rate before the stress
     check_observable(lubdyn.observables.get(name)(every=1), build_simulation(sc))
 

@@ -50,13 +50,17 @@ class StressControlled(Observable):
             return out
         lx, ly, lz = ctx.state.box.lengths
         out["shear_stress"] = c.shear_stress
-        out["shear_rate_in"] = c.step_rate
         if c.kind == "walls":
-            out["wall_velocity_bottom"], out["wall_velocity_top"] = (float(x) for x in c.u)
+            # the wall velocities the step was solved with
+            ub, ut = (float(x) for x in ctx.model.vwall[:, 0])
+            out["wall_velocity_bottom"], out["wall_velocity_top"] = ub, ut
+            rate = (ut - ub) / lz
+            out["shear_rate_in"] = rate
             wf = ctx.wall_force
             if wf is not None:
                 out["shear_stress_measured"] = float(-wf[1, 0] / (lx * ly)
-                                                     + c.viscosity * c.step_rate)
+                                                     + c.viscosity * rate)
         else:
+            out["shear_rate_in"] = c.step_rate
             out["shear_stress_measured"] = c.measured
         return out
