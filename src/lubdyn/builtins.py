@@ -29,6 +29,7 @@ from .observables import (
     EffectiveShearRate,
     IrvingKirkwoodStress,
     Momentum,
+    StressControlled,
     VelocityProfile,
     WallStress,
 )
@@ -59,7 +60,7 @@ _BUILTINS = {
     "observables": [("stress", IrvingKirkwoodStress), ("wall_stress", WallStress),
                     ("shear_rate", EffectiveShearRate), ("velocity_profile", VelocityProfile),
                     ("diagnostics", Diagnostics), ("momentum", Momentum),
-                    ("contacts", ContactStress)],
+                    ("contacts", ContactStress), ("stress_control", StressControlled)],
 }
 #: the scene names of the built-in components, by registry
 BUILTIN_NAMES = {kind: tuple(n for n, _ in entries) for kind, entries in _BUILTINS.items()}

@@ -16,6 +16,7 @@ import time as _time
 import warnings
 from pathlib import Path
 
+from . import stress_control
 from .errors import LubdynError, OutputError
 from .io import (
     CheckpointWriter,
@@ -206,6 +207,7 @@ class _Run:
             "output_dir": str(self.out),
             "scene": self.scene.resolved,
         })
+        s.update(stress_control.summary_fields(self.sim))
         s.update(self.extra)
         return self.write_summary(s)
 

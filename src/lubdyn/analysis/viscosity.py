@@ -64,7 +64,8 @@ def with_rate_columns(df: pd.DataFrame, shear_rate_in: float) -> pd.DataFrame:
         returned unchanged).
     shear_rate_in : float
         The input shear rate [1/time], in the units of the table's
-        ``shear_rate_eff``.
+        ``shear_rate_eff``; a ``shear_rate_in`` column (stress control: the rate
+        varies) takes precedence, sample by sample.
 
     Returns
     -------
@@ -92,8 +93,11 @@ def with_rate_columns(df: pd.DataFrame, shear_rate_in: float) -> pd.DataFrame:
         return df
     wall = pd.to_numeric(df["eta_r_wall"], errors="coerce").to_numpy(np.float64)
     rate = pd.to_numeric(df["shear_rate_eff"], errors="coerce").to_numpy(np.float64)
+    if "shear_rate_in" in df.columns:
+        shear_rate_in = pd.to_numeric(df["shear_rate_in"], errors="coerce").to_numpy(np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        val = np.where(rate != 0.0, wall * float(shear_rate_in) / rate, np.nan)
+        val = np.where(rate != 0.0, wall * np.asarray(shear_rate_in, np.float64) / rate,
+                       np.nan)
     out = df.copy()
     pos = list(out.columns).index("eta_r_wall") + 1
     out.insert(pos, "eta_r_wall_eff", val)

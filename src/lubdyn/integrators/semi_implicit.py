@@ -268,6 +268,9 @@ class SemiImplicit(Integrator):
             store = np.zeros((1, 9))
             wstore = np.zeros((1, 3))
         coff = g.block_offsets if (gn and getattr(model, "threads", 1) > 1) else None
+        wall_ctl = getattr(model.boundary, "wall_control", None)  # stress-controlled walls
+        if wall_ctl is not None:
+            wall_ctl.start_solve(model, v)
         for _ in range(n):
             if accel is not None:
                 v += h * accel
@@ -289,6 +292,8 @@ class SemiImplicit(Integrator):
                     w_prev = None if w is None else w.copy()
                 one_pass(model, state, gn, wn, coff, v, w, h, lookahead, accumulate, imp,
                          wimp, lim, relax, store, wstore)
+                if wall_ctl is not None:  # the wall velocities: Gauss-Seidel unknowns
+                    wall_ctl.wall_pass(model, v)
                 self.iterations_done += 1
                 if not iterate:
                     continue

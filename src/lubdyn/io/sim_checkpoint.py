@@ -122,6 +122,8 @@ def simulation_checkpoint(sim, meta: dict | None = None) -> tuple[dict, dict]:
     values: dict = {}
     _flatten(sim.integrator.state_dict(), "integrator", arrays, values)
     _flatten(sim.model.state_dict(), "model", arrays, values)  # contact history
+    ctl = _stress_control(sim)
+    _flatten(ctl.state_dict() if ctl is not None else {}, "stress_control", arrays, values)
     for k, ob in enumerate(sim.observables):
         _flatten(ob.state_dict(), f"observable{k}", arrays, values)
     buf = sim.buffer.state_dict()
@@ -180,6 +182,9 @@ def restore_simulation(sim, arrays: dict, meta: dict) -> None:
     sim.setup()
     sim.integrator.load_state_dict(_unflatten("integrator", arrays, meta))
     sim.model.load_state_dict(_unflatten("model", arrays, meta))
+    ctl = _stress_control(sim)
+    if ctl is not None:
+        ctl.load_state_dict(_unflatten("stress_control", arrays, meta))
     for k, ob in enumerate(sim.observables):
         ob.load_state_dict(_unflatten(f"observable{k}", arrays, meta))
     sim.buffer.load_state_dict({"data": arrays["samples"], "columns": sim.buffer.columns})
@@ -249,3 +254,10 @@ class CheckpointWriter:
 
     def close(self, sim) -> None:
         """Nothing to release (each checkpoint is complete when written)."""
+
+
+def _stress_control(sim):
+    """The controller of a stress-controlled boundary (its ``control`` with a state),
+    or None under rate control."""
+    ctl = getattr(getattr(sim, "boundary", None), "control", None)
+    return ctl if hasattr(ctl, "state_dict") else None

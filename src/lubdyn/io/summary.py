@@ -30,7 +30,10 @@ __all__ = ["SUMMARY_COLUMNS", "SummaryWriter", "simulation_summary", "steady_win
 
 #: sample columns averaged over the steady state in summary.json
 SUMMARY_COLUMNS = ("eta_r", "N1", "N2", "eta_r_in", "N1_in", "N2_in", "eta_r_wall",
-                   "shear_rate_eff", "slip", "n_sweep", "sweeps_spent", "n_neigh", "min_gap")
+                   "shear_rate_eff", "slip", "n_sweep", "sweeps_spent", "n_neigh", "min_gap",
+                   # stress control (observable stress_control)
+                   "shear_rate_in", "shear_stress_measured", "wall_velocity_bottom",
+                   "wall_velocity_top")
 
 
 def _now() -> str:

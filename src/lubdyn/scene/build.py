@@ -19,6 +19,7 @@ from ..simulation import Simulation
 from ..state import State
 from .load import Scene, load_scene
 from .resolved import components_key
+from .stress import stress_boundary
 
 
 def _make(kind: str, table: dict, field: str):
@@ -54,8 +55,10 @@ def build_components(scene: Scene) -> dict:
     0.01
     """
     r = scene.resolved
-    boundary = {"walls": lambda g: Walls(g), "lees_edwards": lambda g: LeesEdwards(g),
-                "none": lambda g: None}[scene.boundary](scene.shear_rate)
+    boundary = stress_boundary(scene)  # [flow] shear_stress, else a rate
+    if boundary is None:
+        boundary = {"walls": lambda g: Walls(g), "lees_edwards": lambda g: LeesEdwards(g),
+                    "none": lambda g: None}[scene.boundary](scene.shear_rate)
     proto = scene._prototypes
     if proto is not None and proto[0] == components_key(r):
         comps = copy.deepcopy(proto[1])

@@ -206,17 +206,20 @@ def resolve_interactions(raw, boundary: str, fluid: dict, n: int,
 
 def resolve_observables(raw, boundary: str, sample_every: int,
                         system: UnitSystem = REDUCED,
-                        contacts: bool = False) -> tuple[list[dict], list]:
+                        contacts: bool = False,
+                        extra: list | tuple = ()) -> tuple[list[dict], list]:
     """The ``[[observables]]`` tables (default: :func:`_default_observables`):
     ``(resolved tables, instances)``, each checked by its class; ``sample_every``
     [steps] is the default of ``every``; two observables must not write the same
     column. ``contacts``: the scene has a contact law (``pair_kick`` role), whose
-    stress and contact numbers are then observed by default."""
+    stress and contact numbers are then observed by default; ``extra``: more default
+    tables (the stress control's observable)."""
     obs_tables = raw.get("observables")
     if obs_tables is None:
         obs_tables = _default_observables(boundary)
         if contacts:
             obs_tables.append({"type": "contacts"})  # contact stress and numbers
+        obs_tables = obs_tables + list(extra)
     if isinstance(obs_tables, Mapping):
         obs_tables = [obs_tables]
     if not isinstance(obs_tables, list):

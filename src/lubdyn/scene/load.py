@@ -55,6 +55,7 @@ __all__ = ["MAX_CELLS", "MAX_PARTICLES", "MAX_STEPS", "Scene", "component_parame
            "convert", "load_scene", "read_array", "read_toml", "resolve",
            "resolve_with_components",
            "resolve_component", "_default_observables"]
+from .stress import resolve_stress_flow, stress_observables
 
 
 def resolve(raw: Mapping, base_dir: Path) -> tuple[dict, dict]:
@@ -104,6 +105,7 @@ def resolve_with_components(raw: Mapping, base_dir: Path) -> tuple[dict, dict, d
     resolved["box"] = box_d
     resolved["flow"] = flow = _resolve_flow(raw, boundary, system)
     resolved["fluid"] = fluid = _resolve_fluid(raw, system)
+    resolve_stress_flow(raw, flow, fluid, boundary)  # [flow] shear_stress (scene/stress.py)
     resolved["particles"] = _resolve_particles(raw, box, boundary, base_dir, arrays, system)
     resolved["interactions"], inter_objs = resolve_interactions(raw, boundary, fluid,
                                                                 arrays["n"], system)
@@ -132,8 +134,9 @@ def resolve_with_components(raw: Mapping, base_dir: Path) -> tuple[dict, dict, d
     contacts = any("pair_kick" in it.roles for it in inter_objs)
     resolved["observables"], obs_objs = resolve_observables(raw, boundary,
                                                             output["sample_every"], system,
-                                                            contacts=contacts)
-    resolved["run"] = _resolve_run(raw, flow["shear_rate"])
+                                                            contacts=contacts,
+                                                            extra=stress_observables(flow))
+    resolved["run"] = _resolve_run(raw, flow.get("shear_rate", 0.0))
     resolved["output"] = output
     if system.deferred:  # a bare number an SI scene leaves ambiguous
         raise system.deferred[0]

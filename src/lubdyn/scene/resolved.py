@@ -72,7 +72,7 @@ class Scene:
     @property
     def shear_rate(self) -> float:
         """Imposed shear rate gdot [1/time] (0 without flow)."""
-        return float(self.resolved["flow"]["shear_rate"])
+        return float(self.resolved["flow"].get("shear_rate", 0.0))
 
     @property
     def dt(self) -> float:
