@@ -10,8 +10,6 @@ the output, so that the runner can stop cleanly and say what is missing.
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
-import json
 import math
 import sys
 from pathlib import Path
@@ -59,11 +57,11 @@ def _unflatten(prefix: str, arrays: dict, meta: dict) -> dict:
 
 
 def _scene_key(resolved: dict) -> str:
-    """Hash of the parts of a scene that determine the trajectory (not run/output)."""
-    core = {k: v for k, v in resolved.items()
-            if k not in ("run", "output", "title", "description")}
-    text = json.dumps(core, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """Hash of the parts of a scene that determine the trajectory (not run/output):
+    the one scene key of :func:`lubdyn.batch.keys.scene_key`."""
+    from .batch.keys import scene_key
+
+    return scene_key(resolved)
 
 
 def _numba_version() -> str:

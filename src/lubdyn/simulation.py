@@ -332,8 +332,9 @@ class Simulation:
         elif strain is not None:
             if not self.shear_rate:
                 raise ValueError("a run length in strain needs a shear rate")
-            target = st.step + int(math.ceil(strain / (abs(self.shear_rate) *
-                                                       self.integrator.dt) - 1e-9))
+            from .batch.keys import steps_for_strain
+
+            target = st.step + steps_for_strain(strain, self.shear_rate, self.integrator.dt)
         else:
             raise ValueError("give steps, strain or until_step")
         cbs = [(getattr(cb, "every", 1) or 1, cb) for cb in callbacks]

@@ -125,7 +125,9 @@ class Scene:
             return int(run["steps"])
         if "strain" in run:
             rate = abs(self.shear_rate)
-            n = math.ceil(run["strain"] / (rate * self.dt) - 1e-9)
+            from ..batch.keys import steps_for_strain
+
+            n = steps_for_strain(run["strain"], rate, self.dt) if rate > 0 else math.inf
             if not 1 <= n <= MAX_STEPS:
                 raise SceneError("run.strain", f"strain {run['strain']:g} at shear rate "
                                  f"{rate:g} and dt {self.dt:g} means {n:.3g} steps; it must "

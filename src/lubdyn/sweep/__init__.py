@@ -12,7 +12,8 @@ skips the finished runs and continues the others from their checkpoints. The
 command line is ``lubdyn sweep SWEEP.toml``; see ``docs/sweeps.md``.
 """
 
-from .engine import RESULT_COLUMNS, execute_run, prepare_sweep, results_table, run_sweep
+from .engine import RESULT_COLUMNS, execute_run, prepare_sweep
+from .run import results_table, run_sweep
 from .spec import (
     SweepError,
     SweepSpec,

@@ -26,7 +26,8 @@ outputs (in the sweep's output folder):
   plan.json                      the runs: id, overrides, folder
 
 Run the same command again (or add --resume) after a stop or a crash: finished
-runs are skipped and unfinished ones continue from their last checkpoint. Ctrl-C,
+runs are skipped and unfinished ones continue from their last checkpoint (--force
+runs them all again from step 0). Ctrl-C,
 SIGTERM and SIGHUP (or creating OUT/STOP) stop every running run at the end of its
 step with a checkpoint; a second signal stops at once.
 
@@ -40,7 +41,7 @@ def _add_arguments(p) -> None:
     p.add_argument("sweep", help="sweep file (TOML), e.g. examples/sweep_phi.toml")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="address of a running dask scheduler (default: start a local "
-                        "cluster)")
+                        "cluster; 'inline': run in this process)")
     p.add_argument("--workers", type=int, metavar="N",
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--out", "-o", metavar="DIR",
@@ -48,6 +49,9 @@ def _add_arguments(p) -> None:
     p.add_argument("--no-progress", action="store_true", help="do not report progress")
     p.add_argument("--dry-run", action="store_true",
                    help="validate every variation and list the runs, run nothing")
+    p.add_argument("--force", action="store_true",
+                   help="run every variation again from step 0, also the finished ones "
+                        "(and a folder of a different scene is overwritten)")
     p.add_argument("--resume", action="store_true",
                    help="continue the sweep in its output folder (it must exist): only the "
                         "missing runs are run (the same as running the command again)")
@@ -77,7 +81,7 @@ def _print_table(df, keys, stream) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from .engine import run_sweep
+    from .run import run_sweep
     from .spec import load_sweep, plan_sweep
 
     if args.workers is not None and args.workers < 1:
@@ -85,6 +89,8 @@ def _cmd_sweep(args) -> int:
     if args.scheduler is not None and args.workers is not None:
         print("lubdyn sweep: --workers is ignored with --scheduler (the cluster has its own "
               "workers)", file=sys.stderr)
+    if args.force and args.resume:
+        raise LubdynError("--force (run everything again) is not allowed with --resume.")
     if args.dry_run:
         spec = load_sweep(args.sweep)
         variations = plan_sweep(spec)
@@ -104,7 +110,7 @@ def _cmd_sweep(args) -> int:
                               "without --resume to start it.")
     try:
         df = run_sweep(spec, scheduler=args.scheduler, n_workers=args.workers,
-                       out=args.out, progress=not args.no_progress)
+                       out=args.out, progress=not args.no_progress, force=args.force)
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", None)
         import signal as _signal

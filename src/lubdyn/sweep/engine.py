@@ -1,4 +1,4 @@
-"""Running a sweep on a dask cluster, one task per run, restartable at any moment.
+"""One run of a sweep (the batch task) and the preparation of a sweep's folders.
 
 Layout of a sweep's output folder::
 
@@ -31,24 +31,19 @@ import datetime as _dt
 import json
 import math
 import os
-import queue
 import socket
-import sys
 import time
 import traceback
-import uuid
 from pathlib import Path
 
-import pandas as pd
-
-from ..errors import InstabilityError, Interrupted, LubdynError
-from ..io import atomic_path, atomic_write_json, atomic_write_text
+from ..batch.keys import scene_key
+from ..errors import InstabilityError
+from ..io import atomic_write_json, atomic_write_text
 from ..io.checkpoint import CheckpointError, load_checkpoint
 from ..runner import SUMMARY_COLUMNS
-from ..signals import StopSignals
-from .spec import SweepError, SweepSpec, Variation, load_sweep, plan_sweep, scene_key
+from .spec import SweepError, SweepSpec, Variation, load_sweep, plan_sweep
 
-__all__ = ["run_sweep", "execute_run", "prepare_sweep", "results_table", "RESULT_COLUMNS"]
+__all__ = ["execute_run", "prepare_sweep", "RESULT_COLUMNS"]
 
 RUN_FILE = "sweep_run.json"
 #: a file in the sweep's output folder asking every run to stop (see the module doc)
@@ -128,12 +123,20 @@ def _checkpoint_step(d: Path) -> int | None:
 
 
 def execute_run(task: dict) -> dict:
-    """Run (or continue) one variation of a sweep; the dask task.
+    """Run (or continue) one variation of a sweep; the batch task.
 
     ``task`` holds ``id``, ``dir`` (the run folder), ``scene`` (the raw scene dict),
-    ``base_dir`` and ``steps`` (the total number of steps). Returns the run's row of
-    the results table. Errors of the run are recorded in the row (status ``failed``
+    ``base_dir`` and ``steps`` (the total number of steps); ``force`` (optional)
+    runs it again from step 0 even when it finished. Returns the run's row of the
+    results table. Errors of the run are recorded in the row (status ``failed``
     or ``unstable``), not raised.
+
+    Examples
+    --------
+    >>> from lubdyn.sweep import execute_run, prepare_sweep       # doctest: +SKIP
+    >>> _, out, _, tasks = prepare_sweep("examples/sweep_phi.toml") # doctest: +SKIP
+    >>> execute_run(tasks[0])["status"]                            # doctest: +SKIP
+    'completed'
     """
     from ..runner import run_scene
     from ..scene import load_scene
@@ -142,14 +145,15 @@ def execute_run(task: dict) -> dict:
     d.mkdir(parents=True, exist_ok=True)
     target = int(task["steps"])
     meta = _read_json(d / RUN_FILE) or {}
-    done = _done_summary(d, target)
+    force = bool(task.get("force"))
+    done = None if force else _done_summary(d, target)
     if done is not None:  # finished by an earlier attempt whose result got lost
         return _record(task, done["status"], done.get("error"), done, meta)
     should_stop = _stop_check(task.get("stop_file"))
     if should_stop is not None and should_stop():
         return _record(task, "interrupted", "not started: the sweep was stopped", None, meta)
 
-    start = _checkpoint_step(d)
+    start = None if force else _checkpoint_step(d)
     if start is not None and start > target:  # asked for fewer steps than already run
         start = None
     meta.update({"id": task["id"], "overrides": task.get("overrides", {}),
@@ -219,12 +223,24 @@ def _stop_check(stop_file: str | None):
 # ---------------------------------------------------------------------------- planning
 
 
-def prepare_sweep(spec, out=None) -> tuple[SweepSpec, Path, list[Variation], list[dict]]:
+def prepare_sweep(spec, out=None, force: bool = False
+                  ) -> tuple[SweepSpec, Path, list[Variation], list[dict]]:
     """Validate every variation, check the output folder and write the run folders
     (``scene.toml``, ``sweep_run.json``) and ``plan.json``. Nothing runs.
 
     Returns ``(spec, out, variations, tasks)``. Raises :class:`SweepError` for an
-    invalid variation, or when a run folder holds a run of a different scene."""
+    invalid variation, or when a run folder holds a run of a different scene
+    (:func:`~lubdyn.batch.keys.scene_key` of the resolved scene), unless ``force``:
+    then every task starts its run afresh.
+
+    Examples
+    --------
+    >>> from lubdyn.sweep import prepare_sweep                      # doctest: +SKIP
+    >>> spec, out, variations, tasks = prepare_sweep(
+    ...     "examples/sweep_phi.toml")                             # doctest: +SKIP
+    >>> len(tasks) == len(variations)                              # doctest: +SKIP
+    True
+    """
     spec = load_sweep(spec)
     out = Path(out) if out is not None else Path(spec.out)
     variations = plan_sweep(spec)
@@ -233,7 +249,7 @@ def prepare_sweep(spec, out=None) -> tuple[SweepSpec, Path, list[Variation], lis
         d = out / "runs" / v.id
         key = scene_key(v.resolved.resolved)
         meta = _read_json(d / RUN_FILE)
-        if meta is not None and meta.get("scene_key") not in (None, key):
+        if not force and meta is not None and meta.get("scene_key") not in (None, key):
             raise SweepError(f"sweep variation {v.index + 1} [{v.describe()}] (run {v.id})",
                              f"the folder {d} holds a run of a different scene (the base scene "
                              "or the overrides changed since it was made).",
@@ -243,7 +259,7 @@ def prepare_sweep(spec, out=None) -> tuple[SweepSpec, Path, list[Variation], lis
                       "rel_dir": f"runs/{v.id}", "scene": v.scene,
                       "stop_file": str((out / STOP_FILE).resolve()),
                       "base_dir": str(Path(spec.base_dir).resolve()), "steps": v.target_steps,
-                      "overrides": v.overrides, "scene_key": key})
+                      "overrides": v.overrides, "scene_key": key, "force": bool(force)})
     try:
         (out / STOP_FILE).unlink()  # a stop request of an earlier session
     except FileNotFoundError:
@@ -256,7 +272,7 @@ def prepare_sweep(spec, out=None) -> tuple[SweepSpec, Path, list[Variation], lis
         meta.update({"id": v.id, "overrides": v.overrides, "scene_key": task["scene_key"],
                      "target_steps": v.target_steps})
         atomic_write_json(d / RUN_FILE, meta)
-        if not (d / "summary.json").exists():
+        if force or not (d / "summary.json").exists():
             atomic_write_text(d / "scene.toml", v.resolved.to_toml())
     atomic_write_json(out / "plan.json", {
         "name": spec.name,
@@ -270,322 +286,3 @@ def prepare_sweep(spec, out=None) -> tuple[SweepSpec, Path, list[Variation], lis
     return spec, out, variations, tasks
 
 
-# ---------------------------------------------------------------------------- table
-
-
-def _column_values(values: list):
-    """Override values as table cells: numbers, booleans and strings stay, anything
-    else (lists, tables, mixed types) becomes its JSON text."""
-    present = [v for v in values if v is not None]
-    if all(isinstance(v, bool) for v in present):
-        return values
-    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in present):
-        return values
-    if all(isinstance(v, str) for v in present):
-        return values
-    return [None if v is None else json.dumps(v) for v in values]
-
-
-def results_table(tasks: list[dict], records: dict) -> pd.DataFrame:
-    """The tidy table: one row per run, override columns first."""
-    keys: list[str] = []
-    for t in tasks:
-        for k in t["overrides"]:
-            if k not in keys:
-                keys.append(k)
-    rows = []
-    for t in tasks:
-        rec = records.get(t["id"]) or _record(t, "pending", None, None, None)
-        rows.append(rec)
-    df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
-    for pos, k in enumerate(keys):
-        df.insert(1 + pos, k, _column_values([t["overrides"].get(k) for t in tasks]))
-    for col in ("N", "steps", "target_steps", "attempts", "resumed_from"):
-        df[col] = pd.array(df[col], dtype="Int64")
-    return df
-
-
-def write_results(df: pd.DataFrame, out: Path) -> None:
-    """``results.csv`` and ``results.parquet`` in ``out``, each replaced atomically."""
-    atomic_write_text(out / "results.csv", df.to_csv(index=False))
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:  # pragma: no cover - pyarrow is a test dependency
-        return
-    with atomic_path(out / "results.parquet") as tmp:
-        df.to_parquet(tmp, index=False)
-
-
-# ---------------------------------------------------------------------------- progress
-
-
-class _Progress:
-    """done / running / failed, as a tqdm bar on a terminal or as plain lines."""
-
-    def __init__(self, total: int, skipped: int, failed: int, enabled: bool, name: str):
-        self.total, self.done, self.failed, self.running = total, skipped, failed, 0
-        self.enabled = enabled
-        self.bar = None
-        self.name = name
-        if enabled and sys.stderr.isatty():
-            from tqdm.auto import tqdm
-
-            self.bar = tqdm(total=total, initial=skipped, unit="run", desc=name,
-                            file=sys.stderr, dynamic_ncols=True)
-            self._postfix()
-
-    def _postfix(self):
-        self.bar.set_postfix_str(f"running {self.running}, failed {self.failed}")
-
-    def line(self, text: str) -> None:
-        if not self.enabled:
-            return
-        if self.bar is not None:
-            self.bar.write(text, file=sys.stderr)
-        else:
-            print(text, file=sys.stderr, flush=True)
-
-    def set_running(self, n: int) -> None:
-        if n != self.running:
-            self.running = n
-            if self.bar is not None:
-                self._postfix()
-
-    def finished(self, rec: dict, describe: str) -> None:
-        self.done += 1
-        if rec["status"] != "completed":
-            self.failed += 1
-        if self.bar is not None:
-            self.bar.update(1)
-            self._postfix()
-            if rec["status"] != "completed":
-                self.line(f"lubdyn sweep: run {rec['run_id']} [{describe}] {rec['status']}: "
-                          f"{rec['error']}")
-        elif self.enabled:
-            extra = f": {rec['error']}" if rec["status"] != "completed" else ""
-            print(f"lubdyn sweep: {self.done}/{self.total} done, {self.running} running, "
-                  f"{self.failed} failed - run {rec['run_id']} [{describe}] "
-                  f"{rec['status']}{extra}", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
-
-
-def _executing(dask_worker) -> list[str]:
-    """Keys of the tasks a worker is executing right now (run on each worker)."""
-    return [str(ts.key) for ts in dask_worker.state.executing]
-
-
-def _count_running(client, keys: set) -> int | None:
-    try:
-        per_worker = client.run(_executing, on_error="ignore")
-        return sum(1 for ks in per_worker.values() for k in ks if k in keys)
-    except Exception:  # an old distributed, or a worker going away
-        return None
-
-
-# ---------------------------------------------------------------------------- clients
-
-
-def _cores() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
-
-def _has_bokeh() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("bokeh") is not None
-
-
-def _connect(scheduler, n_workers: int | None, wanted: int):
-    """``(client, owned_objects)``; the owned ones are closed at the end."""
-    from distributed import Client, LocalCluster
-
-    if scheduler is None:
-        n = int(n_workers) if n_workers else min(_cores(), max(1, wanted))
-        if n < 1:
-            raise LubdynError(f"the number of workers must be >= 1, got {n_workers}.")
-        dashboard = ":0"  # a free port: never clash with another cluster on 8787
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=dashboard)
-        client = Client(cluster, set_as_default=False)
-        return client, [client, cluster]
-    if isinstance(scheduler, Client):
-        return scheduler, []
-    address = getattr(scheduler, "scheduler_address", scheduler)  # a cluster object
-    if not isinstance(address, str):
-        raise LubdynError(f"scheduler must be an address like tcp://host:8786, a Client or a "
-                          f"cluster, got {scheduler!r}.")
-    try:
-        client = Client(address, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise LubdynError(f"cannot connect to the dask scheduler at {address}: {exc}. Check "
-                          "the address (the cluster prints it as scheduler_address) and that "
-                          "the cluster is still running.") from None
-    return client, [client]
-
-
-def _close(objs) -> None:
-    for obj in objs:
-        try:
-            obj.close()
-        except Exception:
-            pass
-
-
-# ---------------------------------------------------------------------------- run_sweep
-
-
-def run_sweep(spec_or_path, scheduler=None, n_workers: int | None = None, out=None,
-              progress: bool = True, poll: float = 1.0, grace: float = 120.0
-              ) -> pd.DataFrame:
-    """Run every variation of a sweep and return the results table.
-
-    Parameters
-    ----------
-    spec_or_path : sweep file, dict or :class:`~lubdyn.sweep.SweepSpec`
-    scheduler : None for a local cluster on this machine (one single-threaded worker
-        process per core); an address ``"tcp://host:8786"``, a
-        ``distributed.Client`` or a cluster object to use an existing cluster
-    n_workers : workers of the local cluster (default: the cores, at most the number
-        of runs); ignored with an existing cluster
-    out : output folder (default: ``[sweep] out``)
-    progress : report done / running / failed on stderr
-    poll : seconds between updates of the running count
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per run: ``run_id``, the override parameters, ``status``
-        (``completed``, ``unstable`` or ``failed``), ``error`` and the summary values
-        (``eta_r``, ``eta_r_err``, ``N1``, ..., ``wall_time``, ``ms_per_step``);
-        also written to ``out/results.csv`` and ``out/results.parquet``.
-
-    Every variation is validated before anything starts (:class:`SweepError`). A
-    sweep started again with the same file skips finished runs and continues the
-    others from their checkpoints.
-
-    A stop signal (SIGINT, SIGTERM, SIGHUP; main thread only) or the file
-    ``out/STOP`` stops the runs at their next step with a checkpoint; once they
-    have (at most ``grace`` seconds), the results table is written and
-    :class:`~lubdyn.errors.Interrupted` is raised (its ``signum`` says which signal).
-    """
-    spec, out, variations, tasks = prepare_sweep(spec_or_path, out)
-    by_id = {t["id"]: t for t in tasks}
-    describe = {v.id: v.describe() for v in variations}
-    records: dict = {}
-    todo = []
-    for t in tasks:
-        d = Path(t["dir"])
-        s = _done_summary(d, t["steps"])
-        if s is not None:
-            records[t["id"]] = _record(t, s["status"], s.get("error"), s,
-                                       _read_json(d / RUN_FILE))
-        else:
-            todo.append(t)
-    n_failed = sum(1 for r in records.values() if r["status"] != "completed")
-    write_results(results_table(tasks, records), out)
-    bar = _Progress(len(tasks), len(records), n_failed, progress, spec.name)
-    if records and todo:
-        bar.line(f"lubdyn sweep: {len(records)} of {len(tasks)} runs already finished in "
-                 f"{out}; running the other {len(todo)}")
-    if not todo:
-        bar.line(f"lubdyn sweep: all {len(tasks)} runs already finished in {out}")
-        bar.close()
-        return results_table(tasks, records)
-
-    with StopSignals() as signals:
-        return _run_todo(spec, out, tasks, todo, records, by_id, describe, bar, scheduler,
-                         n_workers, progress, poll, signals, grace)
-
-
-def _request_stop(out: Path, signals, bar) -> None:
-    try:
-        atomic_write_text(out / STOP_FILE, f"stopped by {signals.name} at {_now()}\n")
-    except OSError:  # pragma: no cover - the runs then stop when the cluster closes
-        pass
-    bar.line(f"lubdyn sweep: {signals.name}: stopping; the running runs write a checkpoint "
-             "and stop (a second signal stops at once)")
-
-
-def _run_todo(spec, out, tasks, todo, records, by_id, describe, bar, scheduler, n_workers,
-              progress, poll, signals, grace):
-    try:
-        client, owned = _connect(scheduler, n_workers, len(todo))
-    except BaseException:
-        bar.close()
-        raise
-    futures = {}
-    finished: queue.Queue = queue.Queue()
-    stop_since = None
-    try:
-        if signals.requested:  # stopped while the cluster started
-            raise Interrupted(signals.signum)
-        if progress and scheduler is None:
-            link = client.dashboard_link if _has_bokeh() else None
-            bar.line(f"lubdyn sweep: {len(todo)} runs on a local cluster of "
-                     f"{len(client.scheduler_info().get('workers', {}))} workers"
-                     + (f" (dashboard {link})" if link else ""))
-        for t in todo:
-            key = f"lubdyn-run-{t['id']}-{uuid.uuid4().hex[:8]}"
-            fut = client.submit(execute_run, t, key=key, retries=2, pure=False)
-            futures[fut] = t["id"]
-            fut.add_done_callback(finished.put)
-        keys = {f.key for f in futures}
-        remaining = set(futures)
-        last_poll = 0.0
-        while remaining:
-            if signals.requested and stop_since is None:
-                stop_since = time.monotonic()
-                _request_stop(out, signals, bar)
-            if stop_since is not None and time.monotonic() - stop_since > grace:
-                raise Interrupted(signals.signum)
-            done = []
-            try:
-                done.append(finished.get(timeout=poll))
-                while True:
-                    done.append(finished.get_nowait())
-            except queue.Empty:
-                pass
-            for fut in done:
-                if fut not in remaining:
-                    continue
-                remaining.discard(fut)
-                rid = futures[fut]
-                t = by_id[rid]
-                if fut.status == "finished":
-                    rec = fut.result()
-                else:
-                    exc = fut.exception() if fut.status == "error" else None
-                    msg = (f"{type(exc).__name__}: {exc}" if exc is not None
-                           else f"the task was {fut.status}")
-                    if type(exc).__name__ == "KilledWorker":
-                        msg = ("the workers running it died repeatedly (out of memory, or "
-                               f"killed): {exc}")
-                    rec = _record(t, "failed", msg, None, _read_json(Path(t["dir"]) / RUN_FILE))
-                records[rid] = rec
-                write_results(results_table(tasks, records), out)
-                bar.running = min(bar.running, len(remaining))
-                bar.finished(rec, describe[rid])
-            now = time.monotonic()
-            if progress and remaining and now - last_poll >= poll:
-                last_poll = now
-                n = _count_running(client, keys & {f.key for f in remaining})
-                if n is not None:
-                    bar.set_running(n)
-        bar.set_running(0)
-        if signals.requested:
-            raise Interrupted(signals.signum)
-    except BaseException:
-        for fut in futures:
-            fut.cancel()
-        raise
-    finally:
-        bar.close()
-        _close(owned)
-    return results_table(tasks, records)

@@ -161,7 +161,7 @@ def summarize_replicas(table: pd.DataFrame, columns=REPLICA_COLUMNS,
 
 def run_replicas(scene, seeds=8, out=None, steps: int | None = None, scheduler=None,
                  n_workers: int | None = None, progress: bool = True,
-                 columns=REPLICA_COLUMNS, confidence: float = 0.99):
+                 columns=REPLICA_COLUMNS, confidence: float = 0.99, force: bool = False):
     """Run a scene from several packings and compare the error bars with the scatter.
 
     Parameters
@@ -171,7 +171,7 @@ def run_replicas(scene, seeds=8, out=None, steps: int | None = None, scheduler=N
         Number of replicas (seeds ``s0, s0 + 1, ...`` from the scene's own seed), or
         the seeds themselves.
     out : output folder (default ``runs/<scene name>_replicas``)
-    steps, scheduler, n_workers, progress
+    steps, scheduler, n_workers, progress, force
         As for :func:`~lubdyn.sweep.run_sweep`.
     columns : observables to compare
     confidence : probability of the chi-square band
@@ -184,7 +184,7 @@ def run_replicas(scene, seeds=8, out=None, steps: int | None = None, scheduler=N
     """
     from ..io import atomic_write_json, atomic_write_text
     from ..scene.load import read_toml
-    from .engine import run_sweep
+    from .run import run_sweep
 
     raw = read_toml(scene) if isinstance(scene, (str, Path)) else dict(scene)
     if isinstance(seeds, (int, np.integer)):
@@ -198,7 +198,7 @@ def run_replicas(scene, seeds=8, out=None, steps: int | None = None, scheduler=N
     out = Path(out)
     spec = replica_spec(scene, seeds, out, steps=steps)
     results = run_sweep(spec, scheduler=scheduler, n_workers=n_workers, out=out,
-                        progress=progress)
+                        progress=progress, force=force)
     table = replica_table(results, out, columns)
     summary = summarize_replicas(table, columns, confidence)
     atomic_write_text(out / "replicas.csv", table.to_csv(index=False))
@@ -251,6 +251,8 @@ def _add_arguments(p) -> None:
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
     p.add_argument("--scheduler", metavar="ADDRESS", help="a running dask scheduler")
     p.add_argument("--no-progress", action="store_true", help="do not report progress")
+    p.add_argument("--force", action="store_true",
+                   help="run every replica again, also the finished ones")
 
 
 def _cmd_replicas(args) -> int:
@@ -260,7 +262,7 @@ def _cmd_replicas(args) -> int:
         table, summary = run_replicas(args.scene, seeds=args.seeds, out=args.out,
                                       steps=args.steps, scheduler=args.scheduler,
                                       n_workers=args.workers,
-                                      progress=not args.no_progress)
+                                      progress=not args.no_progress, force=args.force)
     except KeyboardInterrupt:
         report_error("interrupted. Start the same command again to continue: finished "
                      "replicas are kept.")

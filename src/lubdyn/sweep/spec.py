@@ -27,20 +27,20 @@ same folder ``out/runs/<id>/``.
 from __future__ import annotations
 
 import copy
-import hashlib
 import itertools
 import json
 import math
 import os
-import re
 from collections.abc import Mapping
 from pathlib import Path
 
 import attrs
 
+from ..batch.keys import scene_key
 from ..errors import SceneError
 from ..scene import Scene, load_scene
 from ..scene.load import read_toml
+from .overrides import _flatten, apply_override, describe_overrides, parse_key, run_id
 
 __all__ = ["SweepError", "SweepSpec", "Variation", "load_sweep", "plan_sweep", "run_id",
            "apply_override", "parse_key", "scene_key"]
@@ -48,8 +48,6 @@ __all__ = ["SweepError", "SweepSpec", "Variation", "load_sweep", "plan_sweep", "
 TOP_LEVEL = ("base", "grid", "runs", "sweep", "title", "description")
 SWEEP_KEYS = ("out", "steps", "name")
 
-_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)((?:\[\s*\d+\s*\])*)$")
-_INDEX = re.compile(r"\[\s*(\d+)\s*\]")
 
 
 class SweepError(SceneError):
@@ -57,124 +55,17 @@ class SweepError(SceneError):
 
     ``field`` names the offending entry (``grid."particles.phi"``, or for a
     variation's scene ``variation 3 of 8 [...]: particles.phi``).
+
+    Examples
+    --------
+    >>> from lubdyn.sweep import SweepError, load_sweep
+    >>> try:
+    ...     load_sweep({"grid": {"particles.phi": [0.3]}})
+    ... except SweepError as exc:
+    ...     print(exc.field)
+    base
     """
 
-
-# ---------------------------------------------------------------------------- keys
-
-
-def parse_key(key: str) -> list[str | int]:
-    """Split a dotted scene key into its path: ``"interactions[0].cutoff"`` ->
-    ``["interactions", 0, "cutoff"]``."""
-    if not isinstance(key, str) or not key.strip():
-        raise ValueError(f"expected a dotted scene key, got {key!r}")
-    path: list[str | int] = []
-    for part in key.strip().split("."):
-        m = _SEGMENT.match(part.strip())
-        if not m:
-            raise ValueError(f"cannot read {key!r} as a scene key (use section.key or "
-                             f"array[index].key, e.g. 'interactions[0].cutoff')")
-        path.append(m.group(1))
-        path.extend(int(i) for i in _INDEX.findall(m.group(2)))
-    return path
-
-
-def _show_path(path) -> str:
-    text = ""
-    for p in path:
-        text += f"[{p}]" if isinstance(p, int) else (f".{p}" if text else p)
-    return text
-
-
-def apply_override(scene: dict, key: str, value) -> None:
-    """Set the value at dotted ``key`` in a raw scene dict (in place).
-
-    Missing tables on the way are created; list indices must exist. Raises
-    ``ValueError`` with a readable message otherwise."""
-    path = parse_key(key)
-    node = scene
-    for k, part in enumerate(path[:-1]):
-        nxt = path[k + 1]
-        where = _show_path(path[: k + 1])
-        if isinstance(part, int):
-            if not isinstance(node, list):
-                raise ValueError(f"{_show_path(path[:k]) or 'the scene'} is not an array, "
-                                 f"so {where} does not exist")
-            if part >= len(node):
-                raise ValueError(f"{where} does not exist: the base scene has "
-                                 f"{len(node)} entr{'y' if len(node) == 1 else 'ies'} in "
-                                 f"{_show_path(path[:k])}")
-            child = node[part]
-        else:
-            if not isinstance(node, dict):
-                raise ValueError(f"{_show_path(path[:k])} is not a table, so {where} "
-                                 "does not exist")
-            if part not in node:
-                if isinstance(nxt, int):
-                    raise ValueError(f"{where} does not exist in the base scene")
-                node[part] = {}
-            child = node[part]
-        if isinstance(nxt, int) and not isinstance(child, list):
-            raise ValueError(f"{where} is not an array, so {_show_path(path[: k + 2])} "
-                             "does not exist")
-        if isinstance(nxt, str) and not isinstance(child, dict):
-            raise ValueError(f"{where} is not a table, so {_show_path(path[: k + 2])} "
-                             "does not exist")
-        node = child
-    last = path[-1]
-    if isinstance(last, int):
-        if not isinstance(node, list) or last >= len(node):
-            raise ValueError(f"{_show_path(path)} does not exist in the base scene")
-        node[last] = copy.deepcopy(value)
-    else:
-        if not isinstance(node, dict):
-            raise ValueError(f"{_show_path(path[:-1])} is not a table")
-        node[last] = copy.deepcopy(value)
-
-
-def _flatten(table: Mapping, prefix: str = "") -> dict:
-    """Nested tables -> dotted keys (``{"particles": {"phi": x}}`` -> ``particles.phi``)."""
-    out: dict = {}
-    for key, value in table.items():
-        full = f"{prefix}.{key}" if prefix else str(key)
-        if isinstance(value, Mapping):
-            out.update(_flatten(value, full))
-        else:
-            out[full] = value
-    return out
-
-
-def _canonical(value):
-    if isinstance(value, Mapping):
-        return {str(k): _canonical(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_canonical(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # numpy scalars
-        return value.item()
-    return value
-
-
-def run_id(overrides: Mapping) -> str:
-    """The stable id of a variation: a hash of its overrides (keys sorted, so the
-    order in which they are written does not matter)."""
-    text = json.dumps(_canonical(dict(overrides)), sort_keys=True, separators=(",", ":"),
-                      allow_nan=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:10]
-
-
-def scene_key(resolved: Mapping) -> str:
-    """Hash of what determines a run's trajectory (everything but run, output and the
-    descriptive texts): a run folder may only be continued by a scene with this key."""
-    core = {k: v for k, v in resolved.items()
-            if k not in ("run", "output", "title", "description")}
-    text = json.dumps(_canonical(core), sort_keys=True, default=str, allow_nan=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def describe_overrides(overrides: Mapping) -> str:
-    if not overrides:
-        return "the base scene"
-    return ", ".join(f"{k} = {json.dumps(_canonical(v))}" for k, v in overrides.items())
 
 
 # ---------------------------------------------------------------------------- spec
@@ -182,7 +73,19 @@ def describe_overrides(overrides: Mapping) -> str:
 
 @attrs.define
 class Variation:
-    """One run of a sweep."""
+    """One run of a sweep: its position, id (:func:`run_id` of the overrides), the
+    overrides, the raw scene with them applied, and after :func:`plan_sweep` the
+    loaded scene and the run's total number of steps.
+
+    Examples
+    --------
+    >>> from lubdyn.sweep import load_sweep
+    >>> spec = load_sweep({"base": {"particles": {"phi": 0.3}},
+    ...                    "grid": {"particles.phi": [0.3, 0.4]}})
+    >>> v = spec.variations()[1]
+    >>> v.index, v.scene["particles"]["phi"], v.describe()
+    (1, 0.4, 'particles.phi = 0.4')
+    """
 
     index: int
     id: str
@@ -192,6 +95,7 @@ class Variation:
     target_steps: int | None = None
 
     def describe(self) -> str:
+        """The overrides in one line (``"the base scene"`` without any)."""
         return describe_overrides(self.overrides)
 
 
@@ -216,6 +120,17 @@ class SweepSpec:
     name : str
     source : Path or None
         The sweep file.
+    base_file : Path or None
+        The base scene file (None for an inline ``[base]``).
+
+    Examples
+    --------
+    >>> from lubdyn.sweep import load_sweep
+    >>> spec = load_sweep({"base": {"particles": {"phi": 0.3}},
+    ...                    "grid": {"particles.seed": [0, 1, 2]},
+    ...                    "sweep": {"steps": 100, "name": "seeds"}})
+    >>> spec.name, spec.steps, len(spec.variations())
+    ('seeds', 100, 3)
     """
 
     base: dict
@@ -288,7 +203,20 @@ def load_sweep(source, base_dir: str | os.PathLike | None = None) -> SweepSpec:
     against the scene: see :func:`plan_sweep`).
 
     ``base_dir`` is the directory relative names (``base``, ``[sweep] out``) refer
-    to: the sweep file's directory by default, else the working directory."""
+    to: the sweep file's directory by default, else the working directory. Raises
+    :class:`SweepError` for an unknown key or a malformed entry, and
+    ``FileNotFoundError`` for a missing sweep file.
+
+    Examples
+    --------
+    >>> from lubdyn.sweep import load_sweep
+    >>> spec = load_sweep({"base": {"particles": {"phi": 0.3}},
+    ...                    "grid": {"particles": {"phi": [0.3, 0.4]}}})
+    >>> spec.grid                      # nested tables become dotted keys
+    {'particles.phi': [0.3, 0.4]}
+    >>> load_sweep("examples/sweep_phi.toml").name                  # doctest: +SKIP
+    'sweep_phi'
+    """
     if isinstance(source, SweepSpec):
         return source
     path = None
@@ -393,7 +321,14 @@ def _check_key(key: str, field: str) -> None:
 def plan_sweep(spec, base_dir=None) -> list[Variation]:
     """All variations of a sweep, each validated completely (scene and run length)
     before anything runs. Raises :class:`SweepError` naming the first bad variation
-    and the field."""
+    and the field.
+
+    Examples
+    --------
+    >>> from lubdyn.sweep import plan_sweep
+    >>> vs = plan_sweep("examples/sweep_phi.toml")                   # doctest: +SKIP
+    >>> [(v.id, v.target_steps) for v in vs]                        # doctest: +SKIP
+    """
     spec = load_sweep(spec, base_dir=base_dir)
     variations = spec.variations()
     total = len(variations)
