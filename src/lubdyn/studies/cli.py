@@ -2,9 +2,12 @@
 
 Imported by :func:`lubdyn.cli.main` (see ``OPTIONAL_MODULES`` there)::
 
-    lubdyn study stability [--out DIR] [--quick] [--workers N]
-    lubdyn study accuracy-cost SCENE [--out DIR] [--quick] [--workers N]
+    lubdyn study stability [--out DIR] [--quick] [--workers N] [--scheduler ADDRESS]
+    lubdyn study accuracy-cost SCENE [--out DIR] [--quick] [--workers N] [--force]
     lubdyn study validation SCENE [--out DIR] [--quick] [--workers N]
+
+Every study runs its tasks through :func:`lubdyn.batch.run_batch` (a local dask
+cluster by default, ``--scheduler`` for a running one).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import argparse
 from pathlib import Path
 
 from ..cli import EXIT_OK, EXIT_SCENE, register_command, report_error
+from ..errors import signal_exit_code
 
 STUDIES = ("stability", "accuracy-cost", "validation")
 NEEDS_SCENE = ("accuracy-cost", "validation")
@@ -30,9 +34,13 @@ studies:
 examples:
   lubdyn study stability --quick --out /tmp/stability     a plumbing check (minutes)
   lubdyn study stability --workers 2                      the full study (long)
+  lubdyn study stability --scheduler tcp://10.0.0.5:8786  on a running dask cluster
   lubdyn study accuracy-cost examples/shear_phi040.toml --out results/ac
 
-A study keeps what it has finished in DIR: run the same command again to continue.
+A study keeps what it has finished in DIR: run the same command again to continue
+(--force runs everything again). Its tasks run on a local dask cluster of one
+single-threaded worker per core (--workers N), or on a running cluster
+(--scheduler tcp://host:8786); --scheduler inline runs them in this process.
 """
 
 
@@ -45,13 +53,19 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
                    help="results folder (default: runs/study-<study>)")
     p.add_argument("--quick", action="store_true",
                    help="small boxes and short runs: checks the plumbing, not the physics")
-    p.add_argument("--workers", type=int, default=1, metavar="N",
-                   help="processes running in parallel, one core each (default 1)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local dask cluster, one core each "
+                        "(default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="address of a running dask scheduler (default: start a local "
+                        "cluster; 'inline': run in this process)")
+    p.add_argument("--force", action="store_true",
+                   help="run every task again, also those already finished in DIR")
 
 
 def _handler(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"study-{args.study}"
-    if args.workers < 1:
+    if args.workers is not None and args.workers < 1:
         report_error(f"--workers must be >= 1, got {args.workers}.")
         return EXIT_SCENE
     if args.study in NEEDS_SCENE and args.scene is None:
@@ -63,17 +77,27 @@ def _handler(args) -> int:
             report_error("'lubdyn study stability' takes no SCENE: its cases are built in "
                          "(see lubdyn.studies.stability).")
             return EXIT_SCENE
-        from .stability import stability_study
+    # only what was given: each study has its defaults (workers: the cores)
+    kw = {k: v for k, v in (("workers", args.workers), ("scheduler", args.scheduler),
+                            ("force", args.force or None)) if v is not None}
+    try:
+        if args.study == "stability":
+            from .stability import stability_study
 
-        stability_study(out, quick=args.quick, workers=args.workers)
-    elif args.study == "accuracy-cost":
-        from .accuracy_cost import accuracy_cost_study
+            stability_study(out, quick=args.quick, **kw)
+        elif args.study == "accuracy-cost":
+            from .accuracy_cost import accuracy_cost_study
 
-        accuracy_cost_study(args.scene, out, quick=args.quick, workers=args.workers)
-    else:
-        from .validation import validation_study
+            accuracy_cost_study(args.scene, out, quick=args.quick, **kw)
+        else:
+            from .validation import validation_study
 
-        validation_study(args.scene, out, quick=args.quick, workers=args.workers)
+            validation_study(args.scene, out, quick=args.quick, **kw)
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", None)
+        report_error(f"the study was stopped. Finished tasks are kept in {out}/; run the "
+                     "same command again to continue.")
+        return signal_exit_code(signum)
     print(f"lubdyn: study {args.study} done; results in {out}/")
     return EXIT_OK
 

@@ -1,9 +1,13 @@
 """Shared machinery of the studies: one run of a scene variant from a given state.
 
-A *job* is a plain dict (picklable, for process pools): the resolved scene dict,
-overrides for the integrator, the path of a start state (``.npz`` written by
+A *job* is a plain dict (picklable, a batch task's argument): the resolved scene
+dict, overrides for the integrator, the path of a start state (``.npz`` written by
 :func:`save_start_state`), and the strain window to integrate. :func:`run_job`
-returns one flat result row.
+returns one flat result row; :func:`run_jobs` runs many through the batch runner
+(:func:`lubdyn.batch.run_batch`: a local dask cluster by default, or ``scheduler``)
+and keeps each row in a :class:`ResultsFile` as soon as it exists, with the
+:func:`~lubdyn.batch.keys.scene_key` of its scene so that a changed scene is run
+again.
 """
 
 from __future__ import annotations
@@ -14,13 +18,13 @@ import math
 import os
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..analysis.statistics import block_standard_error
+from ..batch.keys import scene_key, steps_for_strain
 from ..errors import InstabilityError
 from ..io.atomic import atomic_write_text
 from ..io.checkpoint import load_state, save_state
@@ -83,7 +87,7 @@ def run_job(job: dict) -> dict:
         sim = build_simulation(scene, state=state)
         start_strain = sim.strain
         dt = sim.integrator.dt
-        steps = int(math.ceil(job["window_strain"] / (abs(sim.shear_rate) * dt) - 1e-9)) \
+        steps = steps_for_strain(job["window_strain"], sim.shear_rate, dt) \
             if job.get("window_strain") else int(job["steps"])
         row.update(steps=steps, dt=dt, N=sim.state.n)
         sim.setup()
@@ -119,21 +123,44 @@ def run_job(job: dict) -> dict:
 
 
 class ResultsFile:
-    """A CSV of result rows, rewritten atomically after each new row."""
+    """A CSV of result rows (one per ``key``), rewritten atomically after each new row.
+
+    Rows may carry the ``scene_key`` of their scene: :meth:`row` then returns a
+    stored row only for the same key (rows written without one are kept as they are).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = ResultsFile(pathlib.Path(tempfile.mkdtemp()) / "results.csv")
+    >>> f.add({"key": "a", "scene_key": "0123abcd", "eta_r": 1.5})
+    >>> f.done("a"), f.row("a", "0123abcd")["eta_r"], f.row("a", "ffff0000")
+    (True, 1.5, None)
+    """
 
     def __init__(self, path):
         self.path = Path(path)
         self.rows: list[dict] = []
         if self.path.exists():
             try:
-                self.rows = pd.read_csv(self.path).to_dict("records")
+                self.rows = pd.read_csv(self.path, dtype={"scene_key": str}).to_dict("records")
             except Exception:  # unreadable: start afresh, keep the old file aside
                 os.replace(self.path, self.path.with_suffix(".corrupt.csv"))
 
     def done(self, key: str) -> bool:
+        """Whether a row with this ``key`` is stored."""
         return any(r.get("key") == key for r in self.rows)
 
+    def row(self, key: str, scene: str | None = None) -> dict | None:
+        """The stored row of ``key`` if its scene key is ``scene`` (or it has none)."""
+        for r in self.rows:
+            if r.get("key") == key:
+                stored = r.get("scene_key")
+                if scene is None or not isinstance(stored, str) or stored == scene:
+                    return r
+        return None
+
     def add(self, row: dict) -> None:
+        """Store ``row`` (replacing the one with the same ``key``) and rewrite the file."""
         self.rows = [r for r in self.rows if r.get("key") != row.get("key")] + [row]
         cols: list[str] = []
         for r in self.rows:
@@ -151,26 +178,63 @@ class ResultsFile:
         atomic_write_text(self.path, buf.getvalue())
 
     def frame(self) -> pd.DataFrame:
+        """The rows as a table."""
         return pd.DataFrame(self.rows)
 
 
-def run_jobs(jobs: list[dict], results: ResultsFile, workers: int = 1, log=print) -> None:
-    """Run the jobs not yet in ``results`` over ``workers`` processes."""
-    todo = [j for j in jobs if not results.done(j["labels"]["key"])]
-    if not todo:
-        return
-    if workers <= 1:
-        for j in todo:
-            row = run_job(j)
-            results.add(row)
-            log(_line(row))
-        return
-    with ProcessPoolExecutor(max_workers=workers) as ex:
-        futs = {ex.submit(run_job, j): j for j in todo}
-        for f in as_completed(futs):
-            row = f.result()
-            results.add(row)
-            log(_line(row))
+def job_key(job: dict) -> str:
+    """:func:`~lubdyn.batch.keys.scene_key` of a job's scene (the start state and
+    the window are part of the job's id, not of its scene)."""
+    return scene_key(job["scene"])
+
+
+def study_summary(row: dict) -> tuple[str, str | None]:
+    """``(status, error)`` of a study row for the batch runner: a stable run is
+    ``completed``, an unstable one is a result (``unstable``), a row of a task
+    that raised is ``failed``."""
+    if row.get("batch_error"):
+        return "failed", row["batch_error"]
+    return ("completed", None) if row.get("stable") else ("unstable", row.get("failure"))
+
+
+def run_jobs(jobs: list[dict], results: ResultsFile, workers: int | None = None, log=print,
+             scheduler=None, force: bool = False, progress: bool = False) -> dict:
+    """Run the jobs not yet in ``results`` as one batch and store each row as it
+    arrives.
+
+    Parameters
+    ----------
+    jobs : job dicts (``labels.key`` names each)
+    results : where the rows go (and where finished ones are found)
+    workers : workers of the local cluster (default: the cores)
+    log : ``f(text)`` for one line per finished job
+    scheduler : None (local cluster), ``"inline"``, or an existing cluster
+    force : run every job again
+    progress : the batch runner's progress lines on stderr as well
+
+    Returns
+    -------
+    dict
+        ``{key: row}`` of every job.
+    """
+    from ..batch.runner import BatchTask, run_batch
+
+    tasks = [BatchTask(id=j["labels"]["key"], fn=run_job, arg=j, key=job_key(j),
+                       describe=j["labels"]["key"]) for j in jobs]
+
+    def on_record(task, row):
+        results.add({**row, "scene_key": task.key})
+        log(_line(row))
+
+    def failed(task, message):
+        labels = dict(task.arg.get("labels", {}))
+        return {**labels, "stable": False, "failure": f"error: {message}",
+                "batch_error": message}
+
+    return run_batch(tasks, on_record=on_record, done=lambda t: results.row(t.id, t.key),
+                     force=force, failed=failed, summary=study_summary, scheduler=scheduler,
+                     n_workers=workers, progress=progress, name="study",
+                     prefix="lubdyn study", unit="job")
 
 
 def clip_text(text, width: int = 160) -> str:

@@ -22,12 +22,12 @@ from __future__ import annotations
 import copy
 import json
 import math
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from ..batch.keys import scene_key, steps_for_strain
 from ..io.atomic import atomic_write_text
 
 PHIS = (0.05, 0.10, 0.20, 0.30, 0.35, 0.40, 0.45, 0.48)
@@ -95,7 +95,7 @@ def scene_for(base: dict, r: dict) -> dict:
     if r.get("sweeps") == "published":
         d["integrator"].update(control="monitored", iterations=1)
     d["run"] = {"strain": r["strain"]}
-    sample = max(1, int(round(0.01 / (d["flow"]["shear_rate"] * r["dt"]))))
+    sample = steps_for_strain(0.01, d["flow"]["shear_rate"], r["dt"], rounding="nearest")
     d["output"].update(sample_every=sample, trajectory_every=0,
                        checkpoint_every=max(sample, 20 * sample), plots=True,
                        steady_strain=min(2.0, 0.3 * r["strain"]))
@@ -106,20 +106,22 @@ def scene_for(base: dict, r: dict) -> dict:
 
 
 def _one(args) -> dict:
-    base, r, folder = args
+    """One validation run (a batch task): ``(base, r, folder[, force])``."""
+    base, r, folder, *rest = args
+    force = bool(rest and rest[0])
     from ..runner import run_scene
     from ..scene import load_scene
 
     folder = Path(folder)
     summ = folder / "summary.json"
-    if summ.exists():
+    if summ.exists() and not force:
         try:
             s = json.loads(summ.read_text())
             if s.get("status") == "completed":
                 return {**r, **_flat(s)}
         except ValueError:
             pass
-    resume = (folder / "checkpoint.npz").exists()
+    resume = (folder / "checkpoint.npz").exists() and not force
     try:
         # the study owns the folder: continue its checkpoint, else start it afresh
         s = run_scene(load_scene(scene_for(base, r)), folder, progress=False, resume=resume,
@@ -139,10 +141,31 @@ def _flat(s: dict) -> dict:
     return out
 
 
-def validation_study(scene, out_dir, quick: bool = False, workers: int = 2,
+def _stored(rec: dict, key: str) -> bool:
+    """Whether a stored row is a completed run of the scene with ``key`` (rows
+    written before the key was recorded count as that scene)."""
+    stored = rec.get("scene_key")
+    return rec.get("status") == "completed" and (not isinstance(stored, str) or stored == key)
+
+
+def validation_study(scene, out_dir, quick: bool = False, workers: int | None = None,
                      only_groups=None, strain: float = 10.0, dt: float | None = None,
-                     log=print) -> pd.DataFrame:
-    """Run (or continue) the validation study and rebuild its figures."""
+                     log=print, scheduler=None, force: bool = False) -> pd.DataFrame:
+    """Run (or continue) the validation study and rebuild its figures.
+
+    Every run is one task of :func:`lubdyn.batch.run_batch` (a local dask cluster of
+    ``workers`` processes by default, ``scheduler`` for an existing one,
+    ``"inline"`` for this process); each finished row goes to ``results.csv`` at
+    once, with the :func:`~lubdyn.batch.keys.scene_key` of its scene. Completed
+    runs of the same scene are skipped unless ``force``.
+
+    Examples
+    --------
+    >>> from lubdyn.studies.validation import validation_study      # doctest: +SKIP
+    >>> df = validation_study("examples/shear_phi040.toml", "/tmp/val",
+    ...                       quick=True)                        # doctest: +SKIP
+    """
+    from ..batch.runner import BatchTask, run_batch
     from ..scene import load_scene
 
     out = Path(out_dir)
@@ -154,28 +177,32 @@ def validation_study(scene, out_dir, quick: bool = False, workers: int = 2,
     results_path = out / "results.csv"
     rows = {}
     if results_path.exists():
-        for rec in pd.read_csv(results_path).to_dict("records"):
+        for rec in pd.read_csv(results_path, dtype={"scene_key": str}).to_dict("records"):
             rows[run_id(rec)] = rec
-    todo = [(base, r, str(out / "runs" / run_id(r))) for r in runs
-            if rows.get(run_id(r), {}).get("status") != "completed"]
     # the cheap runs first (small N), so results appear early
-    todo.sort(key=lambda a: a[1]["phi"] * a[1]["box"] ** 3)
+    runs = sorted(runs, key=lambda r: r["phi"] * r["box"] ** 3)
+    tasks = [BatchTask(id=run_id(r), fn=_one, arg=(base, r, str(out / "runs" / run_id(r)), force),
+                       key=scene_key(load_scene(scene_for(base, r)).resolved),
+                       describe=run_id(r)) for r in runs]
 
-    def record(row):
-        rows[run_id(row)] = row
+    def done(task):
+        rec = rows.get(task.id)
+        return rec if rec is not None and _stored(rec, task.key) else None
+
+    def record(task, row):
+        rows[task.id] = {**row, "scene_key": task.key}
         df = pd.DataFrame(list(rows.values()))
         atomic_write_text(results_path, df.to_csv(index=False))
-        log(f"  {run_id(row)}: {row.get('status')} eta_r = {row.get('eta_r', math.nan):.4g}"
+        log(f"  {task.id}: {row.get('status')} eta_r = {row.get('eta_r', math.nan):.4g}"
             f" ± {row.get('eta_r_err', math.nan):.2g} ({row.get('wall_time_s', 0) or 0:.0f} s)")
 
-    if workers <= 1:
-        for a in todo:
-            record(_one(a))
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as ex:
-            futs = [ex.submit(_one, a) for a in todo]
-            for f in as_completed(futs):
-                record(f.result())
+    def failed(task, message):
+        return {**task.arg[1], "status": "failed", "error": message}
+
+    run_batch(tasks, on_record=record, done=done, force=force, failed=failed,
+              summary=lambda r: (r.get("status"), r.get("error")), scheduler=scheduler,
+              n_workers=workers, progress=False, name="validation", prefix="lubdyn study",
+              unit="run")
     df = pd.DataFrame(list(rows.values())) if rows else pd.DataFrame()
     if len(df):
         make_figures(df, out)
