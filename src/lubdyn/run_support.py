@@ -9,8 +9,6 @@ importable.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import sys
 
@@ -31,11 +29,11 @@ class _Stop(Exception):
 
 
 def _scene_key(resolved: dict) -> str:
-    """Hash of the parts of a scene that determine the trajectory (not run/output)."""
-    core = {k: v for k, v in resolved.items()
-            if k not in ("run", "output", "title", "description")}
-    text = json.dumps(core, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """Hash of the parts of a scene that determine the trajectory (not run/output):
+    the one scene key of :func:`lubdyn.batch.keys.scene_key`."""
+    from .batch.keys import scene_key
+
+    return scene_key(resolved)
 
 
 def _last(sim, column: str) -> float:
