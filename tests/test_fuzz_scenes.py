@@ -251,7 +251,10 @@ def run_case(scene_text: str | None, files: dict[str, bytes], label: str) -> str
             assert summary["steps"] == 5, context
             outcome = "completed"
         else:
-            assert rc in (2, 3), f"exit code {rc}{context}"
+            # 5: refused as larger than this machine's memory (a valid answer to a
+            # mutated scene, e.g. a skin of hundreds of radii)
+            assert rc in (2, 3) or (rc == 5 and "would not fit" in stderr), \
+                f"exit code {rc}{context}"
             lines = stderr.rstrip("\n").splitlines()
             starts = [k for k, ln in enumerate(lines) if ln.startswith("lubdyn: error:")]
             assert len(starts) == 1, f"expected one error message{context}"
@@ -259,7 +262,7 @@ def run_case(scene_text: str | None, files: dict[str, bytes], label: str) -> str
             assert all(ln.startswith("    ") for ln in lines[starts[0] + 1:]), context
             assert not (summary is not None and summary.get("status") == "completed"), \
                 context
-            outcome = "unstable" if rc == 3 else "invalid"
+            outcome = {3: "unstable", 5: "too large"}.get(rc, "invalid")
         assert elapsed < CASE_SECONDS, context
     OUTCOMES[outcome] = OUTCOMES.get(outcome, 0) + 1
     return outcome
