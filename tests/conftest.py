@@ -1,4 +1,6 @@
 import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,15 @@ settings.register_profile("ci", deadline=None, max_examples=30,
 settings.register_profile("dev", deadline=None, max_examples=15,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# The tests live in folders that mirror src/lubdyn (see tests/README.md). Some import
+# helpers of another test module by name (``from test_cli import tiny_scene``): every
+# folder is on the path, so those imports work wherever the modules live. Test file
+# names are unique across the folders.
+_TESTS = Path(__file__).resolve().parent
+for _folder in sorted(p for p in _TESTS.iterdir() if p.is_dir() and any(p.glob("test_*.py"))):
+    if str(_folder) not in sys.path:
+        sys.path.append(str(_folder))
 
 
 @pytest.fixture

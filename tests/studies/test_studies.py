@@ -7,7 +7,7 @@ import pandas as pd
 
 from lubdyn.cli import main
 
-EXAMPLE = str(Path(__file__).resolve().parents[1] / "examples" / "shear_phi040.toml")
+EXAMPLE = str(Path(__file__).resolve().parents[2] / "examples" / "shear_phi040.toml")
 
 
 def test_accuracy_cost_quick(tmp_path):

@@ -11,9 +11,9 @@ import pytest
 
 from lubdyn.testing import golden
 
-HASHES = Path(__file__).parent / "golden" / "hashes.json"
+HASHES = Path(__file__).resolve().parents[1] / "golden" / "hashes.json"
 # this checkout's examples, also when lubdyn is installed from a wheel
-golden.EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+golden.EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def test_every_example_and_integrator_is_a_case():

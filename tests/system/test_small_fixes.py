@@ -19,7 +19,7 @@ from lubdyn.io import atomic_write_json, read_table
 from lubdyn.runner import run_scene
 from test_cli import tiny_scene, write_scene
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _strict(text: str):

@@ -302,7 +302,7 @@ def test_quickstart_reports_an_honest_verdict(tmp_path, capsys):
 
     from lubdyn.cli import main
 
-    scene = Path(__file__).resolve().parents[1] / "examples" / "quickstart.toml"
+    scene = Path(__file__).resolve().parents[2] / "examples" / "quickstart.toml"
     out = tmp_path / "qs"
     assert main(["run", str(scene), "--out", str(out), "--no-progress"]) == 0
     text = capsys.readouterr().out

@@ -22,7 +22,7 @@ from lubdyn.integrators import SemiImplicit, SemiImplicitPaper
 from lubdyn.integrators.sweep_control import FixedControl, MonitoredControl, PublishedControl
 from lubdyn.scene import build_simulation, load_scene
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: the validated fast setting (docs/accuracy-cost.md, "validated")
 FAST = {"control": FixedControl, "n_sweep": 1, "iterations": 30, "iteration_tolerance": 1e-3,

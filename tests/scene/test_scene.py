@@ -11,7 +11,7 @@ import pytest
 from lubdyn.errors import SceneError
 from lubdyn.scene import build_simulation, load_scene
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def small_scene(**changes) -> dict:

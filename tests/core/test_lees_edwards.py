@@ -17,7 +17,7 @@ from lubdyn.observables.base import Observable, bulk_slab
 from lubdyn.observables.stress import irving_kirkwood
 from lubdyn.scene import build_simulation, load_scene
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 GDOT = 0.052875
 ETA = 8.46
 
