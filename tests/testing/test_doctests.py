@@ -50,7 +50,7 @@ def test_the_modules_with_new_examples_are_covered():
         assert sum(len(t.examples) for t in tests) > 0, name
 
 
-_AUDIT = Path(__file__).resolve().parent.parent / "docs" / "_ext" / "docstring_audit.py"
+_AUDIT = Path(__file__).resolve().parents[2] / "docs" / "_ext" / "docstring_audit.py"
 
 
 @pytest.mark.skipif(not _AUDIT.exists(), reason="needs the repository's docs/ folder")
