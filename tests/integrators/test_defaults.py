@@ -26,7 +26,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: the validated fast setting (docs/accuracy-cost.md, "validated")
 FAST = {"control": FixedControl, "n_sweep": 1, "iterations": 30, "iteration_tolerance": 1e-3,
-        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True, "warm_start": True}
+        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True, "warm_start": False}
 
 
 def _assert_fast(integ):
@@ -35,7 +35,7 @@ def _assert_fast(integ):
     for k in ("iterations", "iteration_tolerance", "relaxation", "gap_aware",
               "implicit_repulsion", "warm_start"):
         assert getattr(integ, k) == FAST[k], k
-    assert integ._warm is not None  # the default step starts from the last impulses
+    assert integ._warm is None  # the warm start is opt-in (docs/performance.md)
 
 
 def _small_scene(integrator: dict, phi: float = 0.4, rotation: bool = True) -> dict:

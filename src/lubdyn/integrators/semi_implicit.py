@@ -52,7 +52,8 @@ class SemiImplicit(Integrator):
     docs/stability.md: one sub-step per step (``control = "fixed"``,
     ``n_sweep = 1``), iterated as over-relaxed block Gauss-Seidel (``iterations =
     30``, ``relaxation = 1.4``, ``tolerance = 1e-3``) with gap-aware convergence,
-    warm-started from the previous step's pair impulses (``warm_start = True``).
+    each step's iteration starting from zero pair impulses (``warm_start = True``
+    starts it from the previous step's: several times fewer iterations, opt-in).
     The paper's sub-stepped scheme (one pass per sub-step, adaptive pass count)
     is :class:`~lubdyn.integrators.semi_implicit_paper.SemiImplicitPaper`
     (``type = "semi_implicit_paper"``).
@@ -86,11 +87,13 @@ class SemiImplicit(Integrator):
     gap_limit : largest fraction of a gap (pair or wall) that may close within one
         step (default 0.5; 0 switches the limiter off). See
         :mod:`lubdyn.kernels.pair_pass`.
-    warm_start : iterated single sub-step only (default True): start each step's
+    warm_start : iterated single sub-step only (default False): start each step's
         iteration from the impulses the same pairs had at the end of the previous
-        step (:mod:`lubdyn.integrators.warm_start`) instead of from zero impulses
-        (``False``, the previous default). The converged step is the same; on the
-        Table 3 case it needs 3-4x fewer iterations (docs/performance.md).
+        step (:mod:`lubdyn.integrators.warm_start`) instead of from zero impulses.
+        Each step converges to the same tolerance; on the Table 3 case it needs
+        3-4x fewer iterations (docs/performance.md). Not the default yet: in a
+        small Lees-Edwards box the bulk shear rate then drifts more (4 of 10
+        replicas not steady against 2 of 10), which is not understood.
 
     Examples
     --------
@@ -132,7 +135,7 @@ class SemiImplicit(Integrator):
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int | None = None,
                  iteration_tolerance: float | None = None, relaxation: float = 1.4,
-                 gap_aware: bool = True, warm_start: bool = True):
+                 gap_aware: bool = True, warm_start: bool = False):
         super().__init__(dt)
         for name, value in (("tolerance", tolerance), ("picard_tolerance", picard_tolerance),
                             ("iteration_tolerance", iteration_tolerance),
