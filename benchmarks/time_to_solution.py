@@ -130,7 +130,7 @@ def main(argv=None) -> int:
         a, b = out["legs"]
         out["speedup_cpu_per_strain"] = b["cpu_s_per_strain_median"] / a["cpu_s_per_strain_median"]
         out["pair_ratios"] = [sb["cpu_s_per_strain"] / sa["cpu_s_per_strain"]
-                              for sa, sb in zip(a["segments"], b["segments"])]
+                              for sa, sb in zip(a["segments"], b["segments"], strict=True)]
     args.out.write_text(json.dumps(out, indent=1) + "\n")
     for leg in out["legs"]:
         print(f"{leg['name']:>16}: dt {leg['integrator']['dt']:g}, "
