@@ -119,6 +119,15 @@ class OutputError(LubdynError):
     Built from the :class:`OSError` with ``OutputError.from_os_error``; ``what`` names the
     output (``"checkpoint"``, ``"samples"``, ...), ``path`` the file and ``errno`` the
     system error number. ``str()`` is one paragraph saying what happened and what to do.
+
+    Examples
+    --------
+    >>> import errno
+    >>> from lubdyn.errors import OutputError
+    >>> err = OutputError.from_os_error(OSError(errno.ENOSPC, "No space left on device"),
+    ...                                 "runs/a/checkpoint.npz", "checkpoint")
+    >>> err.exit_code, str(err).split(":")[0]
+    (4, 'cannot write the checkpoint runs/a/checkpoint.npz')
     """
 
     exit_code = EXIT_OUTPUT
@@ -186,21 +195,46 @@ def describe_os_error(exc: OSError, path=None, what: str | None = None) -> str:
 
 class RunExistsError(LubdynError):
     """The output folder already holds a run (finished or not) and neither resume nor
-    overwrite was asked for."""
+    overwrite was asked for (``lubdyn run`` exits 5; ``--resume`` continues the run,
+    ``--force`` replaces it).
+
+    Examples
+    --------
+    >>> from lubdyn.errors import RunExistsError
+    >>> RunExistsError("runs/a holds a run").exit_code
+    5
+    """
 
     exit_code = EXIT_REFUSED
 
 
 class TooLargeError(LubdynError):
     """The scene would not fit in this machine's memory (the message gives the
-    estimate)."""
+    estimate in bytes; ``lubdyn run`` exits 5 before allocating anything).
+
+    Examples
+    --------
+    >>> from lubdyn.errors import TooLargeError
+    >>> TooLargeError("the scene would not fit in this machine's memory").exit_code
+    5
+    """
 
     exit_code = EXIT_REFUSED
 
 
 class Interrupted(KeyboardInterrupt):
     """A stop signal (SIGINT, SIGTERM, SIGHUP) that arrived while lubdyn could not stop
-    at a step boundary (a second signal). ``signum`` is the signal's number."""
+    at a step boundary (a second signal). ``signum`` is the signal's number; the
+    command exits ``128 + signum``.
+
+    Examples
+    --------
+    >>> import signal
+    >>> from lubdyn.errors import Interrupted, signal_exit_code
+    >>> exc = Interrupted(signal.SIGTERM)
+    >>> exc.signum, signal_exit_code(exc.signum)
+    (15, 143)
+    """
 
     def __init__(self, signum: int):
         self.signum = int(signum)

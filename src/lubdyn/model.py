@@ -366,6 +366,8 @@ class ForceModel:
                 if it in self.kick_laws}
 
     def load_state_dict(self, d: dict) -> None:
+        """Restore :meth:`state_dict` (a checkpoint's history of the laws that keep
+        one, by position in the interaction list)."""
         for k, it in enumerate(self.interactions):
             if it in self.kick_laws and f"law{k}" in d:
                 it.load_state_dict(d[f"law{k}"])

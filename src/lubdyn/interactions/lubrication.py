@@ -55,8 +55,27 @@ PUMP_SCALES = {"jeffrey_onishi": 4.0, "paper": 1.0}
 
 @nb.njit(cache=True, nogil=True)
 def ball_melrose_kernel(s, ai, aj, n, eta, reach, r_delta, sq, sh, pu, tw, pump_scale=1.0):
-    """Add Ball-Melrose resistances of the first ``n`` pairs to sq, sh, pu, tw
-    (``pump_scale`` multiplies the printed pump: 1 as printed, 4 corrected)."""
+    """Add Ball-Melrose resistances of the first ``n`` pairs to sq, sh, pu, tw.
+
+    Inputs per pair: surface gap ``s`` [length], radii ``ai``, ``aj`` [length];
+    ``eta`` [mass/(length time)], ``reach`` the centre-distance cut-off in units of
+    ``(a_i + a_j)/2``, ``r_delta`` the inner regularisation gap in units of
+    ``a_e = 2 a_i a_j/(a_i + a_j)``. Adds squeeze and shear [force/velocity] and
+    pump and twist [torque/angular velocity] (``pump_scale`` multiplies the printed
+    pump: 1 as printed, 4 corrected). Compiled ``nogil`` so the model's executor can
+    run it on pieces of the pair list in threads.
+
+    Examples
+    --------
+    Two pairs of unit spheres at gaps 0.01 a and 0.5 a, eta = 1, rc = 3 a:
+
+    >>> import numpy as np
+    >>> sq, sh, pu, tw = (np.zeros(2) for _ in range(4))
+    >>> ball_melrose_kernel(np.array([0.01, 0.5]), np.ones(2), np.ones(2), 2, 1.0, 3.0,
+    ...                     1e-3, sq, sh, pu, tw, 4.0)
+    >>> sq.round(3).tolist(), sh.round(3).tolist()
+    ([490.793, 12.54], [14.468, 2.178])
+    """
     pi_eta = np.pi * eta
     for k in range(n):
         a_i = ai[k]
@@ -79,7 +98,16 @@ def ball_melrose_kernel(s, ai, aj, n, eta, reach, r_delta, sq, sh, pu, tw, pump_
 
 
 def ball_melrose_reference(s, ai, aj, eta, reach, r_delta, pump_scale=1.0):
-    """Pure-NumPy reference of :func:`ball_melrose_kernel` (for tests)."""
+    """Pure-NumPy reference of :func:`ball_melrose_kernel` (for tests): the
+    (squeeze, shear, pump, twist) arrays [force/velocity, torque/angular velocity]
+    of gaps ``s`` [length] for radii ``ai``, ``aj`` [length] (arrays or scalars).
+
+    Examples
+    --------
+    >>> sq, sh, pu, tw = ball_melrose_reference([0.01, 0.5], 1.0, 1.0, 1.0, 3.0, 1e-3, 4.0)
+    >>> sq.round(3).tolist(), pu.round(3).tolist()
+    ([490.793, 12.54], [8.753, 1.855])
+    """
     s = np.asarray(s, float)
     ai = np.broadcast_to(np.asarray(ai, float), s.shape)
     aj = np.broadcast_to(np.asarray(aj, float), s.shape)
@@ -191,7 +219,15 @@ def check_pair_range(field: str, cutoff: float, regularisation: float, beyond: s
 
 
 def squeeze_coefficient(gap: float, a: float, eta: float, r_delta: float) -> float:
-    """Equal-sphere squeeze resistance (a plain-math restatement for analytic tests)."""
+    """Equal-sphere squeeze resistance [force/velocity] at surface gap ``gap``
+    [length] for radius ``a`` [length] and viscosity ``eta`` [mass/(length time)],
+    the gap floored at ``r_delta a`` (a plain-math restatement for analytic tests).
+
+    Examples
+    --------
+    >>> round(squeeze_coefficient(0.01, 1.0, 1.0, 1e-3), 3)
+    490.793
+    """
     g = max(gap, r_delta * a)
     lg = math.log(a / g)
     return 3 * math.pi * eta * a * (a / (2 * g) + 9 / 20 * lg + 3 / 56 * (g / a) * lg)

@@ -32,8 +32,21 @@ from .base import PAIR_FORCE, WALL_FORCE, Interaction, PairForces
 def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
     """Add the repulsion magnitude and stiffness of the first n pairs.
 
-    Gaps at or below zero (overlap) get the force of a tiny positive gap so that the
-    integrator's overlap check, not a NaN, reports them.
+    Eq. (5) of the paper: ``f = F0 tau exp(-tau h) / (1 - exp(-tau h))`` [force]
+    (positive: repulsive) with ``h = s / a_e``, and its stiffness ``k = -df/ds``
+    [force/length], for gaps ``s`` and radii ``ai``, ``aj`` [length]; ``f0`` [force],
+    ``tau`` dimensionless, ``reach`` the centre-distance cut-off in units of
+    ``(a_i + a_j)/2``. Gaps at or below zero (overlap) get the force of a tiny
+    positive gap so that the integrator's overlap check, not a NaN, reports them.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> f, k = np.zeros(2), np.zeros(2)
+    >>> dlvo_kernel(np.array([0.001, 0.01]), np.ones(2), np.ones(2), 2, 8.4318e-3, 1000.0,
+    ...             3.0, f, k)
+    >>> f.round(5).tolist(), k.round(2).tolist()
+    ([4.90711, 0.00038], [7762.94, 0.38])
     """
     for k in range(n):
         a_i = ai[k]
@@ -55,7 +68,16 @@ def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
 
 
 def dlvo_reference(s, a_e, f0, tau):
-    """Plain NumPy restatement of Eq. (5) and its stiffness (for tests)."""
+    """Plain NumPy restatement of Eq. (5) and its stiffness (for tests): the force
+    [force] and stiffness [force/length] at gaps ``s`` [length] for the pair radius
+    ``a_e`` [length], ``f0`` [force] and ``tau`` (dimensionless).
+
+    Examples
+    --------
+    >>> f, k = dlvo_reference([0.001, 0.01], 1.0, 8.4318e-3, 1000.0)
+    >>> f.round(5).tolist(), k.round(2).tolist()
+    ([4.90711, 0.00038], [7762.94, 0.38])
+    """
     h = np.asarray(s, float) / a_e
     x = np.exp(-tau * h)
     f = f0 * tau * x / (1 - x)
