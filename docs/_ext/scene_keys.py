@@ -28,6 +28,10 @@ SECTION_DOCS = {
         "shear_rate": "Imposed (input) shear rate gdot. The walls move at -/+ gdot Lz / 2 "
                       "along x. Stresses divided by ``eta * shear_rate`` are the ``*_in`` "
                       "columns.",
+        "shear_stress": "Imposed total shear stress sigma (instead of ``shear_rate``; "
+                        "needs ``[fluid] viscosity``): the walls, or the Lees-Edwards rate, "
+                        "move so that the stress is sigma; the rate is an output. See "
+                        "docs/stress-control.md.",
     },
     "fluid": {
         "viscosity": "Fluid viscosity eta; the default of every interaction's "
