@@ -340,7 +340,7 @@ class ForceModel(GapQueries):
         g = self.geometry
         if not self.kick_laws or not self.has_pairs:
             return None
-        from .interactions.contact_kernels import pair_kick_sums
+        from ..interactions.contact_kernels import pair_kick_sums
 
         self.kick = np.zeros((g.n, 3))
         for it in self.kick_laws:
