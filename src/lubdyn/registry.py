@@ -1,13 +1,13 @@
 """Registries of components: one type, three feeders.
 
 Each extension point has one :class:`Registry`, defined here:
-:data:`interaction_registry`, :data:`integrator_registry`,
-:data:`neighbour_registry` and :data:`observable_registry` (all four in
-:data:`REGISTRIES`; ``lubdyn.interactions``, ``lubdyn.integrators``,
+``interaction_registry``, ``integrator_registry``,
+``neighbour_registry`` and ``observable_registry`` (all four in
+``REGISTRIES``; ``lubdyn.interactions``, ``lubdyn.integrators``,
 ``lubdyn.neighbours`` and ``lubdyn.observables`` are the same objects under their
 older names). Each is fed by
 
-1. explicit registration of the built-ins (:mod:`lubdyn.builtins`),
+1. explicit registration of the built-ins (``lubdyn.builtins``),
 2. the :meth:`Registry.register` decorator, for classes defined in a notebook, and
 3. lazy discovery of entry points in the group ``lubdyn.<kind>``, loaded on first use.
 

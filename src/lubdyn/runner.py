@@ -25,7 +25,7 @@
 
 The files are written by the public writers of :mod:`lubdyn.io` (a user of
 :meth:`Simulation.run <lubdyn.simulation.Simulation.run>` can attach the same
-ones); :mod:`lubdyn.run_session` decides which, where and when.
+ones); ``lubdyn.run_session`` decides which, where and when.
 
 A run continued with ``resume=True`` reloads ``checkpoint.npz``, cuts the sample
 table and the trajectory back to the checkpoint step and goes on to the same final

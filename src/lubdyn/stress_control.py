@@ -178,7 +178,7 @@ class StressControl:
         relative velocity, so no force; it removes the one mode (a rigid
         translation of everything) that only the particles' inertia pins and that
         Gauss-Seidel would relax slowly. Both are exact at convergence. One compiled
-        pass (:func:`wall_pass_kernel`; NumPy reference :func:`wall_pass_reference`)."""
+        pass (``wall_pass_kernel``; NumPy reference ``wall_pass_reference``)."""
         self._pass(model, v, shift=True)
 
     # -- around the step ------------------------------------------------------------------

@@ -6,8 +6,8 @@
   by default, ``scheduler`` for an existing one), resume, ``force``, failures
   recorded per task, stop signals.
 
-Sweeps (:mod:`lubdyn.sweep`), replicas, the studies (:mod:`lubdyn.studies`) and
-the benchmarks (:mod:`lubdyn.bench`) are all built on these.
+Sweeps (:mod:`lubdyn.sweep`), replicas, the studies (``lubdyn.studies``) and
+the benchmarks (``lubdyn.bench``) are all built on these.
 
 Examples
 --------

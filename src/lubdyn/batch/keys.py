@@ -61,7 +61,7 @@ def canonical(value):
 def scene_key(resolved: Mapping) -> str:
     """Content hash (16 hex digits) of a resolved scene dict.
 
-    Everything but :data:`NOT_IN_KEY` enters: box, flow, fluid, particles,
+    Everything but ``NOT_IN_KEY`` enters: box, flow, fluid, particles,
     interactions, integrator, neighbours, observables. Key order does not matter.
     It is the one key of lubdyn: checkpoints, sweep run folders, study rows and
     benchmark records all use it.

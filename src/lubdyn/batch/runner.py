@@ -128,7 +128,7 @@ def run_batch(tasks, *, on_record: Callable | None = None, done: Callable | None
     failed : ``f(task, message) -> record`` for a task that raised or was lost
     summary : ``f(record) -> (status, error)`` for the progress lines and the
         failure count (status ``"completed"`` counts as a success)
-    scheduler : None (a local cluster), :data:`INLINE`, an address, a Client or a
+    scheduler : None (a local cluster), ``INLINE``, an address, a Client or a
         cluster object
     n_workers : workers of a local cluster (default: the cores, at most one per
         task); ignored with an existing cluster

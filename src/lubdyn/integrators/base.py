@@ -65,7 +65,7 @@ class StepInfo:
     pair_force: np.ndarray | None = None
     #: (2, 3) force on the bottom and the top wall [force], when asked
     wall_force: np.ndarray | None = None
-    #: Gauss-Seidel passes over the pairs made in this step (semi-implicit only)
+    # Gauss-Seidel passes over the pairs made in this step (semi-implicit only)
     passes: int = 0
 
 

@@ -89,7 +89,7 @@ class SemiImplicit(Integrator):
         :mod:`lubdyn.kernels.pair_pass`.
     warm_start : iterated single sub-step only (default False): start each step's
         iteration from the impulses the same pairs had at the end of the previous
-        step (:mod:`lubdyn.integrators.warm_start`) instead of from zero impulses.
+        step (``lubdyn.integrators.warm_start``) instead of from zero impulses.
         Each step converges to the same tolerance; on the Table 3 case it needs
         3-4x fewer iterations (docs/performance.md). Not the default yet: in a
         small Lees-Edwards box the bulk shear rate then drifts more (4 of 10

@@ -8,7 +8,7 @@ never by name:
     Adds the scalar resistances of a particle pair to the per-pair arrays
     ``squeeze`` and ``shear`` [force / velocity] and ``pump`` and ``twist``
     [torque / angular velocity]. The force and torques they imply are fixed by the
-    conservative pair form (see :mod:`lubdyn.integrators.pair_algebra`): with
+    conservative pair form (see ``lubdyn.integrators.pair_algebra``): with
     ``u = v_ij + e x (l_i w_i + l_j w_j)``, ``l_i = r a_i / (a_i + a_j)``,
 
         F_i = -squeeze (e.e) v_ij - shear (1 - ee) u            (= -F_j)
@@ -41,7 +41,7 @@ never by name:
     (frictional contacts) also carry history: ``begin_step(pairs, state,
     lookahead)`` once per step before the other roles, ``update_slip`` and
     ``advance_history`` after the solve, ``state_dict``/``load_state_dict``
-    (see :mod:`lubdyn.interactions.contact`).
+    (see ``lubdyn.interactions.contact``).
 
 Interactions whose resistances depend on the velocities (non-Newtonian laws) set
 ``velocity_dependent = True``: the semi-implicit sweep then lags the coefficients

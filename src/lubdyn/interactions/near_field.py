@@ -286,16 +286,16 @@ class NearFieldLubrication(Interaction):
     """Two-sphere near-field lubrication with the O(1) terms (Jeffrey & Onishi 1984),
     any size ratio, mapped on the pair form by the force-free projection.
 
+    The four coefficients are squeeze [force/velocity], shear [force/velocity],
+    pump [torque/angular velocity] and twist [torque/angular velocity]; the O(1)
+    constants and their sources are tabulated in docs/near_field.md.
+
     Parameters
     ----------
     viscosity : fluid viscosity eta [mass/(length time)]
     cutoff : centre-distance cut-off rc [length] for radius-1 spheres (pair cut-off
         ``rc (a_i + a_j)/2``); at most 3, as for the Ball-Melrose law.
     regularisation : inner regularisation gap in units of ``a_e`` (default 0.001).
-
-    The four coefficients are squeeze [force/velocity], shear [force/velocity],
-    pump [torque/angular velocity] and twist [torque/angular velocity]; the O(1)
-    constants and their sources are tabulated in docs/near_field.md.
 
     Examples
     --------

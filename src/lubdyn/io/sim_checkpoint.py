@@ -194,8 +194,12 @@ def restore_simulation(sim, arrays: dict, meta: dict) -> None:
 
 class CheckpointWriter:
     """Callback: a checkpoint of the simulation every ``every`` steps (and on
-    :meth:`write`), replacing the previous one atomically (``<path>.prev`` keeps the
+    ``write()``), replacing the previous one atomically (``<path>.prev`` keeps the
     one before).
+
+    A system error (disk full, read-only file system) raises
+    :class:`~lubdyn.errors.OutputError` naming the checkpoint; the previous
+    checkpoint is kept.
 
     Parameters
     ----------
@@ -205,10 +209,6 @@ class CheckpointWriter:
         table on disk ends at the checkpoint's step
     meta : optional ``f(sim) -> dict`` of further metadata (overrides the defaults
         of :func:`simulation_checkpoint`)
-
-    A system error (disk full, read-only file system) raises
-    :class:`~lubdyn.errors.OutputError` naming the checkpoint; the previous
-    checkpoint is kept.
 
     Examples
     --------

@@ -5,7 +5,7 @@
 [s], ms per step, Gauss-Seidel passes per step), the versions it ran with, the
 steady-state means of the sample columns with blocking error bars
 (:func:`lubdyn.analysis.steady.steady_state`) and which stress over which rate each
-viscosity column is (:data:`lubdyn.analysis.viscosity.DEFINITIONS`).
+viscosity column is (``lubdyn.analysis.viscosity.DEFINITIONS``).
 :class:`SummaryWriter` writes it (atomically) as a callback's ``close`` or on
 :meth:`SummaryWriter.write`. A summary that cannot be written leaves no older
 ``summary.json`` behind, so that no file claims a state the run is not in.
@@ -136,8 +136,12 @@ def simulation_summary(sim, status: str = "completed", error: str | None = None,
 
 
 class SummaryWriter:
-    """Callback that writes ``summary.json`` when the run ends (:meth:`close`, or the
-    end of a ``with`` block), or whenever :meth:`write` is called.
+    """Callback that writes ``summary.json`` when the run ends (``close()``, or the
+    end of a ``with`` block), or whenever ``write()`` is called.
+
+    In a ``with`` block the status is ``"completed"``, ``"unstable"`` after an
+    :class:`~lubdyn.errors.InstabilityError`, ``"interrupted"`` after Ctrl-C and
+    ``"failed"`` after any other error (the error is not swallowed).
 
     Parameters
     ----------
@@ -146,10 +150,6 @@ class SummaryWriter:
     columns : sample columns averaged over the steady state
     fraction, min_strain : bounds of the steady window (see :func:`steady_window`)
     extra : further fields written into the summary (e.g. the scene)
-
-    In a ``with`` block the status is ``"completed"``, ``"unstable"`` after an
-    :class:`~lubdyn.errors.InstabilityError`, ``"interrupted"`` after Ctrl-C and
-    ``"failed"`` after any other error (the error is not swallowed).
 
     Examples
     --------
@@ -185,7 +185,7 @@ class SummaryWriter:
 
     def summary(self, status: str = "completed", error: str | None = None) -> dict:
         """The summary dict (not written): :func:`simulation_summary`, the start time
-        and :attr:`extra`."""
+        and ``extra``."""
         s = simulation_summary(self.sim, status, error, steady=self.steady_window())
         s["started"] = self.started
         s.update(self.extra)

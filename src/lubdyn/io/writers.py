@@ -54,7 +54,7 @@ class TableWriter(_Closing):
     ``strain`` and the observables' columns), floats with 17 significant digits;
     every flush appends the rows sampled since the last one with one ``write`` and
     ``fsync`` (see :class:`~lubdyn.io.SampleTable`), so a crash loses at most the
-    rows since the last flush. :meth:`close` flushes and writes the Parquet copy.
+    rows since the last flush. ``close()`` flushes and writes the Parquet copy.
 
     Parameters
     ----------

@@ -19,7 +19,7 @@ a step and holds every serial kernel with its parallel variant beside it:
     the gap limiter's projection passes.
 :mod:`~lubdyn.kernels.motion`
     position updates with periodic wrapping, velocity kicks.
-:mod:`~lubdyn.kernels.neighbours`
+``lubdyn.kernels.neighbours``
     displacement check, list order (slabs and edge colours).
 
 Every parallel kernel returns bit for bit what its serial kernel returns, for any

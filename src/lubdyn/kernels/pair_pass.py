@@ -47,7 +47,7 @@ so momentum stays conserved. It never acts in resolved runs (the
 One *pass* (:func:`pass_pairs_rot`, :func:`pass_pairs_trans`, :func:`pass_walls`)
 visits the pairs once in list order (Gauss-Seidel); the kernels take the pairs,
 their coefficients and the particles as the typed records of
-:mod:`lubdyn.kernels.records`; the ``*_parallel`` variants run
+``lubdyn.kernels.records``; the ``*_parallel`` variants run
 the same pass in the slab-and-colour phases of :mod:`lubdyn.kernels.schedule`, bit
 for bit. Each serial kernel has a plain NumPy reference in
 :mod:`lubdyn.testing.reference` used by the tests.
@@ -65,9 +65,9 @@ from .schedule import schedule
 def pass_pairs_rot(n, pairs, coef, bodies, lookahead, h, limit, relax, accumulate, imp, store):
     """One Gauss-Seidel pass over the first ``n`` pairs, in order, with rotation.
 
-    ``pairs`` (:class:`~lubdyn.kernels.records.PairArrays`), ``coef``
-    (:class:`~lubdyn.kernels.records.PairCoefficients`) and ``bodies``
-    (:class:`~lubdyn.kernels.records.Bodies`) are the typed records of the pair
+    ``pairs`` (``lubdyn.kernels.records.PairArrays``), ``coef``
+    (``lubdyn.kernels.records.PairCoefficients``) and ``bodies``
+    (``lubdyn.kernels.records.Bodies``) are the typed records of the pair
     list, its coefficients and the particles; ``h`` is the sub-step [time],
     ``lookahead`` the linearisation time of the central force [time], ``limit``
     the gap limiter's rate [1/time] (0: off). ``shift[k]`` is the x-velocity of
@@ -283,8 +283,8 @@ def pass_pairs_trans(n, pairs, coef, bodies, lookahead, h, limit, relax, accumul
 def pass_walls(n, walls, coef, vel, inv_m, vwall, lookahead, h, limit, relax, accumulate,
                wall_imp, store):
     """One pass over particle-wall pairs (``walls``:
-    :class:`~lubdyn.kernels.records.WallArrays`, ``coef``:
-    :class:`~lubdyn.kernels.records.WallCoefficients`); ``vwall[w]`` is the
+    ``lubdyn.kernels.records.WallArrays``, ``coef``:
+    ``lubdyn.kernels.records.WallCoefficients``); ``vwall[w]`` is the
     velocity of wall w [length/time].
 
     The wall is not moved by the reaction (prescribed velocity); with

@@ -21,7 +21,7 @@ then the colour blocks. Two slab blocks share no particle, and neither do two
 pairs of one colour, so the slab blocks can be swept concurrently and a colour
 block split among threads, with results that do not depend on the thread count
 (:mod:`lubdyn.kernels.schedule`). The kernels of the order and of the
-displacement check are in :mod:`lubdyn.kernels.neighbours`.
+displacement check are in ``lubdyn.kernels.neighbours``.
 
 The finder rebuilds the list when some particle has moved by more than half the
 skin since the last build, or, with a Lees-Edwards offset, when twice the largest

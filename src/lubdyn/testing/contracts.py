@@ -31,7 +31,7 @@ pair resistances (:func:`check_pair_resistance`)
     with the Lees-Edwards image velocity ``pairs.shift``.
 pair update (:func:`check_pair_update`)
     For the law's coefficients at random gaps, radii, orientations and velocities,
-    the compiled pair update :func:`lubdyn.integrators.pair_algebra.sweep_pairs_rot`
+    the compiled pair update ``lubdyn.integrators.pair_algebra.sweep_pairs_rot``
     agrees with the direct 12 x 12 solve
     :func:`lubdyn.testing.reference.direct_pair_solve`.
 conservation (:func:`check_conservation`)
@@ -53,10 +53,10 @@ Gaps are given in units of the pair's harmonic-mean radius
 ``max_gap``), wall gaps in units of the particle radius. All quantities are in
 reduced units.
 
-The checks live in modules by role: :mod:`~lubdyn.testing.law_samples` (samples and
-the role check), :mod:`~lubdyn.testing.pair_contracts`,
-:mod:`~lubdyn.testing.conservation_contracts` and
-:mod:`~lubdyn.testing.wall_contracts`; every name stays importable from here.
+The checks live in modules by role: ``lubdyn.testing.law_samples`` (samples and
+the role check), ``lubdyn.testing.pair_contracts``,
+``lubdyn.testing.conservation_contracts`` and
+``lubdyn.testing.wall_contracts``; every name stays importable from here.
 """
 
 from __future__ import annotations

@@ -45,7 +45,7 @@ def check_pair_resistance(law, gaps: Sequence[float] | None = None,
     gaps : gaps inside the reach to test, in units of a_e (default: 24 gaps
         from 1e-5 up to the reach, log-spaced); gaps outside the reach are ignored
         here, the beyond-reach gaps are chosen from the law's reach
-    radii : pairs (a_i, a_j) (default :data:`DEFAULT_RADII`)
+    radii : pairs (a_i, a_j) (default ``DEFAULT_RADII``)
     seed : for the random orientations and velocities
     """
     _require_role(law, PAIR_RESISTANCE)
