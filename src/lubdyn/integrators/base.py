@@ -58,7 +58,7 @@ class StepInfo:
     #: -inf; lets the health check skip recomputing the gaps
     gap_bound: float = -np.inf
     #: the minimum gaps at the post-step positions, if the integrator computed them:
-    #: ((gap, (i, j)), (wall gap, particle)), as :meth:`ForceModel.gaps_now`
+    #: ((gap, (i, j)), (wall gap, particle)), as :meth:`~lubdyn.model.gaps.GapQueries.gaps_now`
     min_gaps: tuple | None = None
     #: (n_pairs, 3) force on i from j [force] of every pair of ``model.geometry``
     #: over the step, when the step was asked for it (``want_pair_forces``)
