@@ -104,9 +104,16 @@ def test_n_with_distribution_draws_n_radii():
 
 
 def test_build_uses_the_drawn_radii():
+    """The state holds exactly the drawn radii, numbered in the packing's spatial
+    order (``initial_particles``), and building leaves the scene's radii as drawn."""
+    from lubdyn.scene.build import initial_particles
+
     s = load_scene(scene(DISTS["bidisperse"], size=10, phi=0.3))
+    drawn = s.arrays["radii"].copy()
     st_ = build_state(s)
-    assert np.array_equal(st_.radii, s.arrays["radii"])
+    assert np.array_equal(np.sort(st_.radii), np.sort(drawn))
+    assert np.array_equal(st_.radii, initial_particles(s)[1])
+    assert np.array_equal(s.arrays["radii"], drawn)
     assert np.allclose(st_.masses, SPHERE * st_.radii ** 3)
     assert np.allclose(st_.inertia, 0.4 * st_.masses * st_.radii ** 2)
 
