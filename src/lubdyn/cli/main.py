@@ -8,17 +8,13 @@ import sys
 import textwrap
 
 from .. import __version__
-from ..errors import (  # noqa: F401  (re-exported: the sub-command modules use them)
+from ..errors import (
     EXIT_BROKEN_PIPE,
     EXIT_FAILURE,
-    EXIT_HANGUP,
     EXIT_INTERRUPTED,
     EXIT_OK,
-    EXIT_OUTPUT,
     EXIT_REFUSED,
     EXIT_SCENE,
-    EXIT_TERMINATED,
-    EXIT_UNSTABLE,
     signal_exit_code,
 )
 from .commands import _COMMANDS, _load_optional_commands, report_error

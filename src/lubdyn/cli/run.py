@@ -7,16 +7,9 @@ import math
 import sys
 from pathlib import Path
 
-from ..errors import (  # noqa: F401  (re-exported: the sub-command modules use them)
-    EXIT_BROKEN_PIPE,
-    EXIT_FAILURE,
-    EXIT_HANGUP,
-    EXIT_INTERRUPTED,
+from ..errors import (
     EXIT_OK,
     EXIT_OUTPUT,
-    EXIT_REFUSED,
-    EXIT_SCENE,
-    EXIT_TERMINATED,
     EXIT_UNSTABLE,
     signal_exit_code,
 )
