@@ -142,6 +142,30 @@ def test_a_failing_task_is_recorded_and_the_rest_finish(where, threads_cluster, 
     assert "6/6 done" in err and "1 failed" in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("where", ["inline", "cluster"])
+def test_failed_tasks_are_collected_for_the_exit_code(where, threads_cluster):
+    """Inside ``collect_failures`` every batch adds its failed tasks (id, scene key,
+    error), also a failed record that ``done`` found; outside nothing is kept."""
+    from lubdyn.batch.failures import FailedTask, collect_failures, failure_line
+
+    scheduler = "inline" if where == "inline" else threads_cluster
+    tasks = [BatchTask(id=f"t{k}", fn=_square, arg=k, key=f"key{k}") for k in range(5)]
+    stored = {"t4": {"status": "failed", "error": "lost before"}}
+    with collect_failures() as failed:
+        run_batch(tasks[:3], scheduler="inline", progress=False)    # no failure
+        run_batch(tasks[3:], done=lambda t: stored.get(t.id), scheduler=scheduler,
+                  progress=False, retries=0)
+    assert failed.total == 5
+    assert failed == [FailedTask("t4", "key4", "lost before"),
+                      FailedTask("t3", "key3", "RuntimeError: three is not allowed")]
+    assert failure_line(failed) == ("2 of 5 tasks failed: t4 (scene key4): lost before; "
+                                    "t3 (scene key3): RuntimeError: three is not allowed")
+    with collect_failures() as again:
+        pass
+    run_batch(tasks[3:4], scheduler="inline", progress=False)      # outside: not collected
+    assert again == [] and again.total == 0 and len(failed) == 2
+
+
 def test_resume_skips_finished_tasks_and_force_runs_them(tmp_path):
     store = tmp_path / "done.json"
     store.write_text(json.dumps({"t1": {"status": "completed", "error": None, "value": -1}}))

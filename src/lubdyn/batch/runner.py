@@ -14,7 +14,9 @@ benchmarks all run their tasks through :func:`run_batch`:
 * **failures**: a task that raises, or whose workers die repeatedly, becomes a
   record with status ``failed`` and the error text (``failed(task, message)``); the
   other tasks go on, and every record reaches ``on_record`` as soon as it exists,
-  so a caller keeps partial results on disk;
+  so a caller keeps partial results on disk; inside
+  :func:`~lubdyn.batch.failures.collect_failures` the failed tasks (also those
+  found failed by ``done``) are collected, so that a command can exit non-zero;
 * **stopping**: SIGINT, SIGTERM or SIGHUP (main thread) writes ``stop_file`` (when
   given: tasks that watch it stop at their next step with a checkpoint) and waits
   at most ``grace`` seconds for the running tasks, or (without a stop file)
@@ -46,6 +48,7 @@ from ..errors import Interrupted
 from ..io import atomic_write_text
 from ..signals import StopSignals
 from .cluster import close, connect, count_running, has_bokeh
+from .failures import note_failure, note_tasks
 from .progress import Progress
 
 __all__ = ["INLINE", "BatchTask", "run_batch", "failed_record"]
@@ -169,6 +172,10 @@ def run_batch(tasks, *, on_record: Callable | None = None, done: Callable | None
         else:
             todo.append(t)
     n_failed = sum(1 for r in records.values() if summary(r)[0] != "completed")
+    note_tasks(len(tasks))
+    for t in tasks:
+        if t.id in records:
+            _note_if_failed(t, records[t.id], summary)
     bar = Progress(len(tasks), len(records), n_failed, progress, name, prefix, unit)
     if records and todo:
         bar.line(f"{prefix}: {len(records)} of {len(tasks)} {unit}s already finished; "
@@ -184,6 +191,8 @@ def run_batch(tasks, *, on_record: Callable | None = None, done: Callable | None
         if on_record is not None:
             on_record(t, rec)
         status, error = summary(rec)
+        if status == "failed":
+            note_failure(t.id, t.key, error)
         bar.finished({"run_id": t.id, "status": status, "error": error}, t.describe)
 
     with StopSignals() as signals:
@@ -198,6 +207,12 @@ def run_batch(tasks, *, on_record: Callable | None = None, done: Callable | None
         if signals.requested:
             raise Interrupted(signals.signum)
     return records
+
+
+def _note_if_failed(t: BatchTask, rec, summary) -> None:
+    status, error = summary(rec)
+    if status == "failed":
+        note_failure(t.id, t.key, error)
 
 
 def _run_inline(todo, finish, failed, signals) -> None:

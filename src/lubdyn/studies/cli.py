@@ -15,7 +15,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..cli import EXIT_OK, EXIT_SCENE, register_command, report_error
+from ..batch.failures import collect_failures, failure_line
+from ..cli import EXIT_OK, EXIT_SCENE, EXIT_UNSTABLE, register_command, report_error
 from ..errors import signal_exit_code
 
 STUDIES = ("stability", "accuracy-cost", "validation")
@@ -81,25 +82,34 @@ def _handler(args) -> int:
     kw = {k: v for k, v in (("workers", args.workers), ("scheduler", args.scheduler),
                             ("force", args.force or None)) if v is not None}
     try:
-        if args.study == "stability":
-            from .stability import stability_study
-
-            stability_study(out, quick=args.quick, **kw)
-        elif args.study == "accuracy-cost":
-            from .accuracy_cost import accuracy_cost_study
-
-            accuracy_cost_study(args.scene, out, quick=args.quick, **kw)
-        else:
-            from .validation import validation_study
-
-            validation_study(args.scene, out, quick=args.quick, **kw)
+        with collect_failures() as failed:
+            _run_study(args, out, kw)
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", None)
         report_error(f"the study was stopped. Finished tasks are kept in {out}/; run the "
                      "same command again to continue.")
         return signal_exit_code(signum)
+    if failed:  # the finished tasks are in the tables; these are not
+        report_error(f"study {args.study}: {failure_line(failed)} (the finished tasks are "
+                     f"kept in {out}/; run the same command again to retry the failed ones)")
+        return EXIT_UNSTABLE
     print(f"lubdyn: study {args.study} done; results in {out}/")
     return EXIT_OK
+
+
+def _run_study(args, out: Path, kw: dict) -> None:
+    if args.study == "stability":
+        from .stability import stability_study
+
+        stability_study(out, quick=args.quick, **kw)
+    elif args.study == "accuracy-cost":
+        from .accuracy_cost import accuracy_cost_study
+
+        accuracy_cost_study(args.scene, out, quick=args.quick, **kw)
+    else:
+        from .validation import validation_study
+
+        validation_study(args.scene, out, quick=args.quick, **kw)
 
 
 register_command("study", "run a study (stability, accuracy-cost, validation)",

@@ -194,8 +194,8 @@ def study_summary(row: dict) -> tuple[str, str | None]:
     """``(status, error)`` of a study row for the batch runner: a stable run is
     ``completed``, an unstable one is a result (``unstable``), a row of a task
     that raised is ``failed``."""
-    if row.get("batch_error"):
-        return "failed", row["batch_error"]
+    if isinstance(row.get("batch_error"), str) and row["batch_error"]:  # NaN: read back
+        return "failed", row["batch_error"]                             # from the CSV
     return ("completed", None) if row.get("stable") else ("unstable", row.get("failure"))
 
 
