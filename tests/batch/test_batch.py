@@ -11,19 +11,14 @@ import pytest
 from lubdyn.batch import BatchTask, run_batch, scene_key, steps_for_strain
 from lubdyn.batch import keys as K
 from lubdyn.errors import LubdynError
+from lubdyn.testing import example_scene
 
 
 def tiny(steps=None, strain=None) -> dict:
-    d = {"title": "tiny",
-         "box": {"lengths": [9, 9, 9], "boundary": "walls"},
-         "flow": {"shear_rate": 0.05}, "fluid": {"viscosity": 8.46},
-         "particles": {"phi": 0.2, "seed": 3},
-         "interactions": [{"type": "lubrication", "cutoff": 3.0},
-                          {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000}],
-         "integrator": {"type": "semi_implicit", "dt": 1e-3},
-         "run": {"strain": strain} if strain is not None else {"steps": steps or 20},
-         "output": {"sample_every": 10, "checkpoint_every": 0, "plots": False}}
-    return d
+    return example_scene("walls", size=[9, 9, 9], phi=0.2, seed=3, rotation=None,
+                         wall_lubrication=False, observables=None, title="tiny",
+                         run={"strain": strain} if strain is not None else {"steps": steps or 20},
+                         output={"checkpoint_every": 0, "plots": False})
 
 
 # ---------------------------------------------------------------------------- the key

@@ -3,46 +3,30 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import tomli_w
 
 from lubdyn.cli import commands, main, register_command
 from lubdyn.io import load_state, read_table
 from lubdyn.runner import run_scene
+from lubdyn.testing import example_scene, write_scene
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def tiny_scene(**changes) -> dict:
-    d = {
-        "title": "tiny",
-        "box": {"lengths": [10, 10, 10], "boundary": "walls"},
-        "flow": {"shear_rate": 0.05},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": 0.3, "seed": 3},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000},
-            {"type": "wall_lubrication"},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 1e-3},
-        "run": {"steps": 200},
-        "output": {"sample_every": 10, "trajectory_every": 25, "checkpoint_every": 50},
-    }
+    """72 spheres at phi 0.3 between walls 10 a apart, 200 steps, every output
+    (changes: a dict updates that section, anything else replaces it)."""
+    d = example_scene("walls", size=[10, 10, 10], phi=0.3, seed=3, rotation=None,
+                      steps=200, observables=None, title="tiny",
+                      output={"trajectory_every": 25, "checkpoint_every": 50})
     for sec, kv in changes.items():
         if isinstance(kv, dict) and isinstance(d.get(sec), dict):
             d[sec].update(kv)
         else:
             d[sec] = kv
     return d
-
-
-def write_scene(path: Path, scene: dict) -> Path:
-    path.write_text(tomli_w.dumps(scene))
-    return path
 
 
 def test_run_writes_every_output(tmp_path, capsys):

@@ -30,6 +30,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lubdyn.cli import main
+from lubdyn.testing import example_scene, write_scene
 
 COUNTS: dict[str, int] = {}
 CODES: dict[int, int] = {}
@@ -40,22 +41,10 @@ STEPS = 12
 
 
 def small_scene(**output) -> dict:
-    return {
-        "title": "fuzzcli",
-        "box": {"lengths": [8, 8, 8], "boundary": "walls"},
-        "flow": {"shear_rate": 0.05},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": 0.25, "seed": 2},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000},
-            {"type": "wall_lubrication"},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 1e-3},
-        "run": {"steps": STEPS},
-        "output": {"sample_every": 2, "checkpoint_every": 3, "trajectory_every": 4,
-                   "plots": True, **output},
-    }
+    return example_scene("walls", size=[8, 8, 8], phi=0.25, seed=2, rotation=None,
+                         steps=STEPS, sample_every=2, observables=None, title="fuzzcli",
+                         output={"checkpoint_every": 3, "trajectory_every": 4, "plots": True,
+                                 **output})
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -72,7 +61,7 @@ def report_count():
 def files(tmp_path_factory):
     """The paths the argument fuzzer picks from."""
     d = tmp_path_factory.mktemp("fuzzcli")
-    (d / "scene.toml").write_text(tomli_w.dumps(small_scene(plots=False)))
+    write_scene(d / "scene.toml", small_scene(plots=False))
     (d / "binary.toml").write_bytes(b"\x00\x01\x02\xff\xfe" * 20)
     (d / "utf16.toml").write_bytes(tomli_w.dumps(small_scene()).encode("utf-16"))
     (d / "bad.toml").write_text("[box\nlengths = ")
@@ -216,7 +205,7 @@ def _writers():
 def reference(tmp_path_factory):
     d = tmp_path_factory.mktemp("fuzzref")
     scene = d / "scene.toml"
-    scene.write_text(tomli_w.dumps(small_scene()))
+    write_scene(scene, small_scene())
     rc, out, err = run_main(["run", scene, "--out", d / "ref", "--no-progress"], d)
     assert rc == 0, err
     return scene, d / "ref"

@@ -16,6 +16,7 @@ from lubdyn.neighbours import BruteForce, CellList
 from lubdyn.observables.base import Observable, bulk_slab
 from lubdyn.observables.stress import irving_kirkwood
 from lubdyn.scene import build_simulation, load_scene
+from lubdyn.testing import example_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 GDOT = 0.052875
@@ -24,18 +25,11 @@ ETA = 8.46
 
 def le_scene(integrator: dict, *, size=10.0, phi=0.3, gdot=GDOT, seed=4, sd=None,
              observables=None) -> dict:
-    part = {"phi": phi, "seed": seed, "min_gap": 0.01, "rotation": True}
-    if sd is not None:
-        part["size_distribution"] = sd
-    d = {"box": {"size": size, "boundary": "lees_edwards"}, "flow": {"shear_rate": gdot},
-         "fluid": {"viscosity": ETA}, "particles": part,
-         "interactions": [{"type": "lubrication", "cutoff": 3.0},
-                          {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000}],
-         "integrator": integrator, "neighbours": {"type": "cell_list", "skin": 0.3},
-         "run": {"steps": 10}, "output": {"sample_every": 10}}
-    if observables is not None:
-        d["observables"] = observables
-    return d
+    return example_scene("lees_edwards", size=size, phi=phi, seed=seed, rotation=True,
+                         shear_rate=gdot, viscosity=ETA,
+                         particles={"min_gap": 0.01, "size_distribution": sd},
+                         integrator=integrator, neighbours={"type": "cell_list", "skin": 0.3},
+                         steps=10, observables=observables)
 
 
 INTEGRATORS = {

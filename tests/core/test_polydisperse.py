@@ -24,6 +24,7 @@ from lubdyn.neighbours import BruteForce
 from lubdyn.packing import min_surface_gap, min_wall_gap
 from lubdyn.polydisperse import mean_cubed_factor, radius_range, sample_radii
 from lubdyn.scene import build_simulation, build_state, load_scene
+from lubdyn.testing import example_scene
 from lubdyn.testing.contracts import run_all_contracts
 
 try:
@@ -36,18 +37,12 @@ SPHERE = 4 / 3 * math.pi
 
 
 def scene(sd=None, boundary="walls", size=16, **particles) -> dict:
-    part = {"phi": 0.5, "seed": 2, "min_gap": 0.01}
-    part.update(particles)
-    part = {k: v for k, v in part.items() if v is not None}
-    if sd is not None:
-        part["size_distribution"] = sd
-    inter = [{"type": "lubrication", "cutoff": 3.0},
-             {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000}]
-    if boundary == "walls":
-        inter.append({"type": "wall_lubrication"})
-    return {"box": {"size": size, "boundary": boundary}, "flow": {"shear_rate": 0.052875},
-            "fluid": {"viscosity": ETA}, "particles": part, "interactions": inter,
-            "integrator": {"type": "semi_implicit", "dt": 1e-3}, "run": {"steps": 10}}
+    """Scene dict (``boundary``: "walls" or "lees_edwards"); particles keys given as
+    None are left out."""
+    return example_scene(boundary, size=size, rotation=None, shear_rate=0.052875,
+                         viscosity=ETA, particles={"phi": 0.5, "seed": 2, "min_gap": 0.01,
+                                                   **particles, "size_distribution": sd},
+                         observables=None, output=None, steps=10)
 
 
 DISTS = {

@@ -23,6 +23,7 @@ from lubdyn.interactions.contact_kernels import (
 )
 from lubdyn.model import ForceModel
 from lubdyn.neighbours import BruteForce
+from lubdyn.testing import contact_cluster
 
 KN = 1e4
 DELTA = 1e-2
@@ -207,22 +208,7 @@ def test_unknown_cap_is_a_scene_error():
 def dense_cluster(seed, n=10):
     """A random tree of unequal spheres (radii 0.8-1.2), each touching its parent
     inside the roughness layer, with random velocities and spins."""
-    rng = np.random.default_rng(seed)
-    radii = rng.uniform(0.8, 1.2, n)
-    pos = [np.full(3, 30.0)]
-    while len(pos) < n:
-        k = len(pos)
-        p = int(rng.integers(0, k))
-        d = rng.normal(size=3)
-        d /= np.linalg.norm(d)
-        ae = 2 * radii[p] * radii[k] / (radii[p] + radii[k])
-        x = pos[p] + (radii[p] + radii[k] + rng.uniform(0.1, 0.8) * DELTA * ae) * d
-        if all(np.linalg.norm(x - q) > radii[m] + radii[k] + 1e-3 for m, q in enumerate(pos)
-               if m != p):
-            pos.append(x)
-    return State.from_arrays(np.array(pos), radii, Box((60.0,) * 3, periodic_z=True),
-                             velocities=0.05 * rng.normal(size=(n, 3)),
-                             omegas=0.05 * rng.normal(size=(n, 3)))
+    return contact_cluster(seed, n, centre=30.0, box=60.0, delta=DELTA)
 
 
 @settings(max_examples=8, deadline=None)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from lubdyn import Box, State
 from lubdyn.integrators import SemiImplicit
 from lubdyn.interactions import BallMelroseLubrication, PairResistances
 from lubdyn.interactions.contact import FrictionalContact
@@ -16,6 +15,7 @@ from lubdyn.neighbours import BruteForce
 from lubdyn.observables.base import SampleContext
 from lubdyn.observables.contacts import ContactStress
 from lubdyn.observables.stress import IrvingKirkwoodStress, irving_kirkwood
+from lubdyn.testing import contact_cluster
 
 DELTA = 1e-2
 
@@ -23,22 +23,7 @@ DELTA = 1e-2
 def touching_cluster(seed=4, n=12):
     """Unequal spheres in a chain of contacts inside the roughness layer, with
     random velocities and spins, in a box periodic in every direction."""
-    rng = np.random.default_rng(seed)
-    radii = rng.uniform(0.8, 1.2, n)
-    pos = [np.full(3, 10.0)]
-    while len(pos) < n:
-        k = len(pos)
-        p = int(rng.integers(0, k))
-        d = rng.normal(size=3)
-        d /= np.linalg.norm(d)
-        ae = 2 * radii[p] * radii[k] / (radii[p] + radii[k])
-        x = pos[p] + (radii[p] + radii[k] + rng.uniform(0.1, 0.8) * DELTA * ae) * d
-        if all(np.linalg.norm(x - q) > radii[m] + radii[k] + 1e-3 for m, q in enumerate(pos)
-               if m != p):
-            pos.append(x)
-    return State.from_arrays(np.array(pos), radii, Box((20.0,) * 3, periodic_z=True),
-                             velocities=0.05 * rng.normal(size=(n, 3)),
-                             omegas=0.05 * rng.normal(size=(n, 3)))
+    return contact_cluster(seed, n, centre=10.0, box=20.0, delta=DELTA)
 
 
 def stepped(iterations=400):

@@ -16,27 +16,20 @@ import pytest
 
 from lubdyn.analysis.statistics import block_standard_error
 from lubdyn.scene import build_simulation, load_scene
+from lubdyn.testing import example_scene
 
 GDOT = 0.5   # ten times the paper's rate, F0 scaled with it (the paper's gdot* = 250)
 
 
 def _scene(rotation: bool, size: float, phi: float, seed: int = 1) -> dict:
-    return {
-        "box": {"lengths": [size] * 3, "boundary": "walls"},
-        "flow": {"shear_rate": GDOT},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": phi, "seed": seed, "rotation": rotation,
-                      "initial_velocity": "linear"},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3 * GDOT / 0.052875, "tau": 1000},
-            {"type": "wall_lubrication"},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 5e-3},
-        "observables": [{"type": "shear_rate", "every": 2}, {"type": "stress", "every": 2},
-                        {"type": "wall_stress", "every": 2}],
-        "run": {"steps": 1},
-    }
+    return example_scene(
+        "walls", size=[size] * 3, phi=phi, seed=seed, rotation=rotation, shear_rate=GDOT,
+        particles={"initial_velocity": "linear"},
+        repulsion={"f0": 8.4318e-3 * GDOT / 0.052875},
+        integrator={"type": "semi_implicit", "dt": 5e-3},
+        observables=[{"type": "shear_rate", "every": 2}, {"type": "stress", "every": 2},
+                     {"type": "wall_stress", "every": 2}],
+        steps=1, output=None)
 
 
 def _balance(rotation: bool, size: float, phi: float, strain: float, start: float):

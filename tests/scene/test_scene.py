@@ -10,26 +10,15 @@ import pytest
 
 from lubdyn.errors import SceneError
 from lubdyn.scene import build_simulation, load_scene
+from lubdyn.testing import example_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def small_scene(**changes) -> dict:
     """A small walled suspension as a dict (changes: {"section": {key: value}})."""
-    d = {
-        "box": {"lengths": [10, 10, 10], "boundary": "walls"},
-        "flow": {"shear_rate": 0.05},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": 0.3, "seed": 1},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000},
-            {"type": "wall_lubrication"},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 1e-3},
-        "run": {"steps": 100},
-        "output": {"sample_every": 10},
-    }
+    d = example_scene("walls", size=[10, 10, 10], phi=0.3, seed=1, rotation=None, steps=100,
+                      observables=None)
     for sec, kv in changes.items():
         if kv is None:
             d.pop(sec, None)

@@ -11,6 +11,7 @@ from scipy import stats
 from lubdyn.cli import main
 from lubdyn.errors import LubdynError
 from lubdyn.sweep.replicas import chi2_consistency, replica_spec, run_replicas
+from lubdyn.testing import example_scene
 
 
 def tiny_le(strain: float = 40.0, box: float = 8.0, phi: float = 0.3) -> dict:
@@ -18,24 +19,16 @@ def tiny_le(strain: float = 40.0, box: float = 8.0, phi: float = 0.3) -> dict:
     imposed in the whole box (no walls), and a strain of 40 holds 20 to 45 effectively
     independent samples of every key series. The high rate and the step (0.005
     strain per step) keep it cheap; Stokes number 0.01, still overdamped."""
-    return {
-        "title": "tiny_le",
-        "box": {"lengths": [box, box, box], "boundary": "lees_edwards"},
-        "flow": {"shear_rate": 0.5},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": phi, "seed": 0, "rotation": True,
-                      "initial_velocity": "linear"},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0, "regularisation": 1e-3},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000, "cutoff": 3.0},
-        ],
+    return example_scene(
+        "lees_edwards", size=[box, box, box], phi=phi, seed=0, rotation=True,
+        shear_rate=0.5, particles={"initial_velocity": "linear"},
+        lubrication={"regularisation": 1e-3}, repulsion={"cutoff": 3.0},
         # named explicitly: the test must not depend on the integrator defaults
-        "integrator": {"type": "semi_implicit", "dt": 0.01, "control": "fixed",
-                       "iterations": 30, "tolerance": 1e-3},
-        "run": {"strain": strain},
-        "output": {"sample_every": 8, "trajectory_every": 0, "checkpoint_every": 0,
-                   "plots": False, "steady_fraction": 1.0},
-    }
+        integrator={"type": "semi_implicit", "dt": 0.01, "control": "fixed",
+                    "iterations": 30, "tolerance": 1e-3},
+        run={"strain": strain}, sample_every=8, observables=None, title="tiny_le",
+        output={"trajectory_every": 0, "checkpoint_every": 0, "plots": False,
+                "steady_fraction": 1.0})
 
 
 def test_chi2_consistency_known_values():

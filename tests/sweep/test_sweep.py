@@ -27,24 +27,13 @@ from lubdyn.sweep import (
     run_id,
     run_sweep,
 )
+from lubdyn.testing import example_scene, write_scene
 
 
 def tiny_base(steps: int = 150, **changes) -> dict:
-    d = {
-        "title": "tiny",
-        "box": {"lengths": [9, 9, 9], "boundary": "walls"},
-        "flow": {"shear_rate": 0.05},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": 0.3, "seed": 3},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000},
-            {"type": "wall_lubrication"},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 1e-3},
-        "run": {"steps": steps},
-        "output": {"sample_every": 10, "checkpoint_every": 50, "plots": False},
-    }
+    d = example_scene("walls", size=[9, 9, 9], phi=0.3, seed=3, rotation=None, steps=steps,
+                      observables=None, title="tiny",
+                      output={"checkpoint_every": 50, "plots": False})
     for sec, kv in changes.items():
         d[sec].update(kv)
     return d
@@ -100,7 +89,7 @@ def test_keys_and_overrides():
 
 
 def test_grid_runs_and_file(tmp_path):
-    (tmp_path / "base.toml").write_text(tomli_w.dumps(tiny_base()))
+    write_scene(tmp_path / "base.toml", tiny_base())
     (tmp_path / "s.toml").write_text("""
 base = "base.toml"
 [sweep]

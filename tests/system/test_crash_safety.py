@@ -18,10 +18,10 @@ import gsd.hoomd
 import numpy as np
 import pandas as pd
 import pytest
-import tomli_w
 
 from lubdyn.io import load_checkpoint, load_state, read_table
 from lubdyn.runner import run_scene
+from lubdyn.testing import example_scene, write_scene
 
 STEPS = 1500
 SAMPLE = 10
@@ -32,22 +32,10 @@ LAUNCH = "import sys; from lubdyn.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
 def crash_scene() -> dict:
-    return {
-        "title": "crash",
-        "box": {"lengths": [9, 9, 9], "boundary": "walls"},
-        "flow": {"shear_rate": 0.05},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": 0.3, "seed": 11},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000},
-            {"type": "wall_lubrication"},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 1e-3},
-        "run": {"steps": STEPS},
-        "output": {"sample_every": SAMPLE, "checkpoint_every": CHECK,
-                   "trajectory_every": TRAJ, "plots": False},
-    }
+    return example_scene("walls", size=[9, 9, 9], phi=0.3, seed=11, rotation=None,
+                         steps=STEPS, sample_every=SAMPLE, observables=None, title="crash",
+                         output={"checkpoint_every": CHECK, "trajectory_every": TRAJ,
+                                 "plots": False})
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +43,7 @@ def reference(tmp_path_factory):
     """The scene file and an uninterrupted run of it."""
     d = tmp_path_factory.mktemp("crash")
     scene = d / "crash.toml"
-    scene.write_text(tomli_w.dumps(crash_scene()))
+    write_scene(scene, crash_scene())
     ref = d / "ref"
     summary = run_scene(scene, ref, progress=False)
     assert summary["status"] == "completed"

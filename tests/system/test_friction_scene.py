@@ -17,21 +17,19 @@ from lubdyn.io import load_state, read_table
 from lubdyn.neighbours import CellList
 from lubdyn.runner import run_scene
 from lubdyn.scene import build_simulation, load_scene
+from lubdyn.testing import example_scene, write_scene
 
 
 def frictional_scene(steps=60, mu=1.0, contact=True) -> dict:
-    inter = [{"type": "lubrication", "cutoff": 3.0, "regularisation": 1e-3},
-             {"type": "repulsion", "f0": 0.01, "tau": 1000, "cutoff": 3.0}]
-    if contact:
-        inter.append({"type": "contact", "kn": 1e5, "mu": mu, "delta_c": 1e-2})
-    return {"title": "friction", "box": {"size": 8, "boundary": "lees_edwards"},
-            "flow": {"shear_rate": 1.0}, "fluid": {"viscosity": 1.0},
-            "particles": {"phi": 0.5, "seed": 2, "min_gap": 0.005,
-                          "initial_velocity": "linear"},
-            "interactions": inter, "integrator": {"type": "semi_implicit", "dt": 2e-3},
-            "run": {"steps": steps},
-            "output": {"sample_every": 10, "checkpoint_every": 20, "trajectory_every": 0,
-                       "plots": False}}
+    """Dense (phi 0.5) Lees-Edwards cube of 8 a with frictional contacts (``mu``)."""
+    return example_scene(
+        "lees_edwards", size=8, phi=0.5, seed=2, rotation=None, shear_rate=1.0,
+        viscosity=1.0, particles={"min_gap": 0.005, "initial_velocity": "linear"},
+        lubrication={"regularisation": 1e-3}, repulsion={"f0": 0.01, "cutoff": 3.0},
+        contact={"kn": 1e5, "mu": mu, "delta_c": 1e-2} if contact else None,
+        integrator={"type": "semi_implicit", "dt": 2e-3}, steps=steps, observables=None,
+        title="friction", output={"checkpoint_every": 20, "trajectory_every": 0,
+                                  "plots": False})
 
 
 def test_contact_columns_only_with_the_law():
@@ -45,10 +43,7 @@ def test_contact_columns_only_with_the_law():
 
 
 def test_resume_with_contacts_is_bit_identical(tmp_path):
-    import tomli_w
-
-    path = tmp_path / "friction.toml"
-    path.write_text(tomli_w.dumps(frictional_scene()))
+    path = write_scene(tmp_path / "friction.toml", frictional_scene())
     ref, cut = tmp_path / "ref", tmp_path / "cut"
     assert run_scene(path, ref, progress=False)["status"] == "completed"
     run_scene(path, cut, progress=False, until_step=30)

@@ -25,6 +25,7 @@ from lubdyn.stress_control import (
     wall_pass_reference,
     wall_update,
 )
+from lubdyn.testing import example_scene
 from test_cli import tiny_scene, write_scene
 
 ETA = 8.46
@@ -272,17 +273,10 @@ def test_scene_run_outputs_and_bit_identical_resume(tmp_path):
 
 
 def _le_scene(flow, steps=300, size=8):
-    return {
-        "box": {"size": size, "boundary": "lees_edwards"},
-        "flow": flow,
-        "fluid": {"viscosity": ETA},
-        "particles": {"phi": 0.25, "seed": 1, "initial_velocity": "rest"},
-        "interactions": [{"type": "lubrication", "cutoff": 3.0},
-                         {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000}],
-        "integrator": {"type": "semi_implicit", "dt": 5e-3},
-        "run": {"steps": steps},
-        "output": {"sample_every": 5, "plots": False},
-    }
+    return example_scene("lees_edwards", size=size, phi=0.25, seed=1, rotation=None,
+                         viscosity=ETA, particles={"initial_velocity": "rest"}, flow=flow,
+                         integrator={"type": "semi_implicit", "dt": 5e-3}, steps=steps,
+                         sample_every=5, output={"plots": False}, observables=None)
 
 
 def test_lees_edwards_settles_on_the_imposed_stress():

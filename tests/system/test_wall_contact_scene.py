@@ -8,20 +8,19 @@ import numpy as np
 from lubdyn.io import load_state, read_table
 from lubdyn.runner import run_scene
 from lubdyn.scene import build_simulation, load_scene
+from lubdyn.testing import example_scene, write_scene
 
 
 def wall_scene(steps=60) -> dict:
-    inter = [{"type": "lubrication", "cutoff": 3.0, "regularisation": 1e-3},
-             {"type": "wall_lubrication"},
-             {"type": "wall_contact", "kn": 1e4, "mu": 0.5, "delta_c": 0.05},
-             {"type": "constant_force", "force": [0.0, 0.0, -2.0]}]
-    return {"title": "wall_contact", "box": {"lengths": [8, 8, 8], "boundary": "walls"},
-            "flow": {"shear_rate": 0.5}, "fluid": {"viscosity": 1.0},
-            "particles": {"phi": 0.3, "seed": 3, "min_gap": 0.005, "rotation": True},
-            "interactions": inter, "integrator": {"type": "semi_implicit", "dt": 2e-3},
-            "run": {"steps": steps},
-            "output": {"sample_every": 10, "checkpoint_every": 20, "trajectory_every": 0,
-                       "plots": False}}
+    """Spheres pressed onto the lower wall (a body force) with frictional wall contacts."""
+    return example_scene(
+        "walls", size=[8, 8, 8], phi=0.3, seed=3, rotation=True, shear_rate=0.5,
+        viscosity=1.0, particles={"min_gap": 0.005}, lubrication={"regularisation": 1e-3},
+        repulsion=None, contact={"type": "wall_contact", "kn": 1e4, "mu": 0.5, "delta_c": 0.05},
+        laws=[{"type": "constant_force", "force": [0.0, 0.0, -2.0]}],
+        integrator={"type": "semi_implicit", "dt": 2e-3}, steps=steps, observables=None,
+        title="wall_contact", output={"checkpoint_every": 20, "trajectory_every": 0,
+                                      "plots": False})
 
 
 def test_wall_contacts_have_history_in_a_scene():
@@ -36,10 +35,7 @@ def test_wall_contacts_have_history_in_a_scene():
 
 
 def test_resume_with_wall_contacts_is_bit_identical(tmp_path):
-    import tomli_w
-
-    path = tmp_path / "walls.toml"
-    path.write_text(tomli_w.dumps(wall_scene()))
+    path = write_scene(tmp_path / "walls.toml", wall_scene())
     ref, cut = tmp_path / "ref", tmp_path / "cut"
     assert run_scene(path, ref, progress=False)["status"] == "completed"
     run_scene(path, cut, progress=False, until_step=30)
