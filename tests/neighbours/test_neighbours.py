@@ -52,13 +52,13 @@ def test_adaptive_skin_adapts_and_never_misses_a_pair():
     """Default (adaptive) skin: it moves within [reach/30, reach/6] as the list is
     rebuilt, and at every step the candidates hold every pair within the reach."""
     from lubdyn.scene import build_simulation
+    from lubdyn.testing import example_scene
 
-    scene = {"box": {"lengths": [10.0, 10.0, 10.0], "boundary": "lees_edwards"},
-             "flow": {"shear_rate": 0.5}, "fluid": {"viscosity": 1.0},
-             "particles": {"phi": 0.3, "seed": 3},
-             "interactions": [{"type": "lubrication", "viscosity": 1.0, "cutoff": 3.0}],
-             "integrator": {"type": "semi_implicit", "dt": 2e-3, "control": "fixed",
-                            "iterations": 5}}
+    scene = example_scene("lees_edwards", size=[10.0] * 3, phi=0.3, seed=3, rotation=None,
+                          shear_rate=0.5, viscosity=1.0, lubrication={"viscosity": 1.0},
+                          repulsion=None, integrator={"type": "semi_implicit", "dt": 2e-3,
+                                                      "control": "fixed", "iterations": 5},
+                          observables=None, run=None, output=None)
     sim = build_simulation(scene)
     nb = sim.model.neighbours
     assert nb.adaptive

@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 
 from lubdyn.cli import main
 from lubdyn.scene import load_scene
+from lubdyn.testing import example_scene
 
 CASE_SECONDS = 30          # a case running longer than this counts as a hang
 COUNTS: dict[str, int] = {}
@@ -36,25 +37,16 @@ OUTCOMES: dict[str, int] = {}
 
 
 def base_scene() -> dict:
-    return {
-        "title": "fuzz",
-        "box": {"lengths": [8, 8, 8], "boundary": "walls"},
-        "flow": {"shear_rate": 0.05},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": 0.3, "seed": 1, "radius": 1.0, "min_gap": 0.01,
-                      "rotation": True},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000},
-            {"type": "wall_lubrication", "gap_cutoff": 1.0},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-3,
-                       "max_passes": 64},
-        "neighbours": {"type": "cell_list", "skin": 0.5},
-        "run": {"steps": 5},
-        "output": {"sample_every": 1, "checkpoint_every": 2, "trajectory_every": 0,
-                   "plots": False, "steady_fraction": 0.5},
-    }
+    d = example_scene("walls", size=[8, 8, 8], phi=0.3, seed=1, rotation=True,
+                      particles={"radius": 1.0, "min_gap": 0.01},
+                      integrator={"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-3,
+                                  "max_passes": 64},
+                      neighbours={"type": "cell_list", "skin": 0.5}, steps=5, sample_every=1,
+                      observables=None, title="fuzz",
+                      output={"checkpoint_every": 2, "trajectory_every": 0, "plots": False,
+                              "steady_fraction": 0.5})
+    d["interactions"][2]["gap_cutoff"] = 1.0   # the wall lubrication's
+    return d
 
 
 # ---------------------------------------------------------------------------- values

@@ -256,6 +256,22 @@ def test_cli_on_its_own_local_cluster(tmp_path, capsys):
     assert df.loc[df["status"] == "completed", "steps"].item() == 60
 
 
+def test_cli_exits_non_zero_when_a_run_failed(tmp_path, capsys):
+    """A variation whose packing fails (an invalid parameter for that grid point):
+    exit 3, the run and its error named, the finished run kept."""
+    path = tmp_path / "s.toml"
+    path.write_text(tomli_w.dumps(sweep_dict(
+        tmp_path / "out", runs=[{"particles.seed": 0}, {"particles.max_iter": 1}], steps=20)))
+    rc = main(["sweep", str(path), "--scheduler", "inline", "--no-progress"])
+    cap = capsys.readouterr()
+    assert rc == 3, cap.err
+    assert "1 completed, 1 failed" in cap.out and "Traceback" not in cap.err
+    assert cap.err.count("lubdyn: error:") == 1
+    assert "failed" in cap.err and "packing did not converge" in " ".join(cap.err.split())
+    df = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert sorted(df["status"]) == ["completed", "failed"]
+
+
 def test_worker_killed_mid_run_is_retried_from_its_checkpoint(tmp_path, cluster):
     cl, client = cluster
     out = tmp_path / "kill"

@@ -42,6 +42,8 @@ A study keeps what it has finished in DIR: run the same command again to continu
 (--force runs everything again). Its tasks run on a local dask cluster of one
 single-threaded worker per core (--workers N), or on a running cluster
 (--scheduler tcp://host:8786); --scheduler inline runs them in this process.
+When a task fails, the study still finishes the others and writes its tables, then
+names the failed tasks (scene key, error) and exits with code 3.
 """
 
 
