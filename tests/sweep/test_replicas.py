@@ -11,7 +11,6 @@ from scipy import stats
 from lubdyn.cli import main
 from lubdyn.errors import LubdynError
 from lubdyn.sweep.replicas import chi2_consistency, replica_spec, run_replicas
-from lubdyn.testing import example_scene
 
 
 def tiny_le(strain: float = 40.0, box: float = 8.0, phi: float = 0.3) -> dict:
@@ -19,16 +18,20 @@ def tiny_le(strain: float = 40.0, box: float = 8.0, phi: float = 0.3) -> dict:
     imposed in the whole box (no walls), and a strain of 40 holds 20 to 45 effectively
     independent samples of every key series. The high rate and the step (0.005
     strain per step) keep it cheap; Stokes number 0.01, still overdamped."""
-    return example_scene(
-        "lees_edwards", size=[box, box, box], phi=phi, seed=0, rotation=True,
-        shear_rate=0.5, particles={"initial_velocity": "linear"},
-        lubrication={"regularisation": 1e-3}, repulsion={"cutoff": 3.0},
+    from lubdyn.testing import example_scene
+
+    return {
+        **example_scene("lees_edwards", size=[box, box, box], phi=phi, seed=0, rotation=True,
+                        shear_rate=0.5, particles={"initial_velocity": "linear"},
+                        lubrication={"regularisation": 1e-3}, repulsion={"cutoff": 3.0},
+                        observables=None, title="tiny_le"),
         # named explicitly: the test must not depend on the integrator defaults
-        integrator={"type": "semi_implicit", "dt": 0.01, "control": "fixed",
-                    "iterations": 30, "tolerance": 1e-3},
-        run={"strain": strain}, sample_every=8, observables=None, title="tiny_le",
-        output={"trajectory_every": 0, "checkpoint_every": 0, "plots": False,
-                "steady_fraction": 1.0})
+        "integrator": {"type": "semi_implicit", "dt": 0.01, "control": "fixed",
+                       "iterations": 30, "tolerance": 1e-3},
+        "run": {"strain": strain},
+        "output": {"sample_every": 8, "trajectory_every": 0, "checkpoint_every": 0,
+                   "plots": False, "steady_fraction": 1.0},
+    }
 
 
 def test_chi2_consistency_known_values():
