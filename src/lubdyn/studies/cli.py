@@ -93,7 +93,7 @@ def _handler(args) -> int:
         return signal_exit_code(signum)
     if failed:  # the finished tasks are in the tables; these are not
         report_error(f"study {args.study}: {failure_line(failed)} (the finished tasks are "
-                     f"kept in {out}/; run the same command again to retry the failed ones)")
+                     f"kept in {out}/)")
         return EXIT_UNSTABLE
     print(f"lubdyn: study {args.study} done; results in {out}/")
     return EXIT_OK
