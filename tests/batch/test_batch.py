@@ -11,19 +11,14 @@ import pytest
 from lubdyn.batch import BatchTask, run_batch, scene_key, steps_for_strain
 from lubdyn.batch import keys as K
 from lubdyn.errors import LubdynError
+from lubdyn.testing import example_scene
 
 
 def tiny(steps=None, strain=None) -> dict:
-    d = {"title": "tiny",
-         "box": {"lengths": [9, 9, 9], "boundary": "walls"},
-         "flow": {"shear_rate": 0.05}, "fluid": {"viscosity": 8.46},
-         "particles": {"phi": 0.2, "seed": 3},
-         "interactions": [{"type": "lubrication", "cutoff": 3.0},
-                          {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000}],
-         "integrator": {"type": "semi_implicit", "dt": 1e-3},
-         "run": {"strain": strain} if strain is not None else {"steps": steps or 20},
-         "output": {"sample_every": 10, "checkpoint_every": 0, "plots": False}}
-    return d
+    return example_scene("walls", size=[9, 9, 9], phi=0.2, seed=3, rotation=None,
+                         wall_lubrication=False, observables=None, title="tiny",
+                         run={"strain": strain} if strain is not None else {"steps": steps or 20},
+                         output={"checkpoint_every": 0, "plots": False})
 
 
 # ---------------------------------------------------------------------------- the key
@@ -140,6 +135,30 @@ def test_a_failing_task_is_recorded_and_the_rest_finish(where, threads_cluster, 
     assert [recs[f"t{k}"]["value"] for k in (0, 1, 2, 4, 5)] == [0, 1, 4, 16, 25]
     err = capsys.readouterr().err
     assert "6/6 done" in err and "1 failed" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("where", ["inline", "cluster"])
+def test_failed_tasks_are_collected_for_the_exit_code(where, threads_cluster):
+    """Inside ``collect_failures`` every batch adds its failed tasks (id, scene key,
+    error), also a failed record that ``done`` found; outside nothing is kept."""
+    from lubdyn.batch.failures import FailedTask, collect_failures, failure_line
+
+    scheduler = "inline" if where == "inline" else threads_cluster
+    tasks = [BatchTask(id=f"t{k}", fn=_square, arg=k, key=f"key{k}") for k in range(5)]
+    stored = {"t4": {"status": "failed", "error": "lost before"}}
+    with collect_failures() as failed:
+        run_batch(tasks[:3], scheduler="inline", progress=False)    # no failure
+        run_batch(tasks[3:], done=lambda t: stored.get(t.id), scheduler=scheduler,
+                  progress=False, retries=0)
+    assert failed.total == 5
+    assert failed == [FailedTask("t4", "key4", "lost before"),
+                      FailedTask("t3", "key3", "RuntimeError: three is not allowed")]
+    assert failure_line(failed) == ("2 of 5 tasks failed: t4 (scene key4): lost before; "
+                                    "t3 (scene key3): RuntimeError: three is not allowed")
+    with collect_failures() as again:
+        pass
+    run_batch(tasks[3:4], scheduler="inline", progress=False)      # outside: not collected
+    assert again == [] and again.total == 0 and len(failed) == 2
 
 
 def test_resume_skips_finished_tasks_and_force_runs_them(tmp_path):

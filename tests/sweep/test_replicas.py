@@ -18,17 +18,13 @@ def tiny_le(strain: float = 40.0, box: float = 8.0, phi: float = 0.3) -> dict:
     imposed in the whole box (no walls), and a strain of 40 holds 20 to 45 effectively
     independent samples of every key series. The high rate and the step (0.005
     strain per step) keep it cheap; Stokes number 0.01, still overdamped."""
+    from lubdyn.testing import example_scene
+
     return {
-        "title": "tiny_le",
-        "box": {"lengths": [box, box, box], "boundary": "lees_edwards"},
-        "flow": {"shear_rate": 0.5},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": phi, "seed": 0, "rotation": True,
-                      "initial_velocity": "linear"},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0, "regularisation": 1e-3},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000, "cutoff": 3.0},
-        ],
+        **example_scene("lees_edwards", size=[box, box, box], phi=phi, seed=0, rotation=True,
+                        shear_rate=0.5, particles={"initial_velocity": "linear"},
+                        lubrication={"regularisation": 1e-3}, repulsion={"cutoff": 3.0},
+                        observables=None, title="tiny_le"),
         # named explicitly: the test must not depend on the integrator defaults
         "integrator": {"type": "semi_implicit", "dt": 0.01, "control": "fixed",
                        "iterations": 30, "tolerance": 1e-3},

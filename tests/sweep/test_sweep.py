@@ -27,24 +27,13 @@ from lubdyn.sweep import (
     run_id,
     run_sweep,
 )
+from lubdyn.testing import example_scene, write_scene
 
 
 def tiny_base(steps: int = 150, **changes) -> dict:
-    d = {
-        "title": "tiny",
-        "box": {"lengths": [9, 9, 9], "boundary": "walls"},
-        "flow": {"shear_rate": 0.05},
-        "fluid": {"viscosity": 8.46},
-        "particles": {"phi": 0.3, "seed": 3},
-        "interactions": [
-            {"type": "lubrication", "cutoff": 3.0},
-            {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000},
-            {"type": "wall_lubrication"},
-        ],
-        "integrator": {"type": "semi_implicit", "dt": 1e-3},
-        "run": {"steps": steps},
-        "output": {"sample_every": 10, "checkpoint_every": 50, "plots": False},
-    }
+    d = example_scene("walls", size=[9, 9, 9], phi=0.3, seed=3, rotation=None, steps=steps,
+                      observables=None, title="tiny",
+                      output={"checkpoint_every": 50, "plots": False})
     for sec, kv in changes.items():
         d[sec].update(kv)
     return d
@@ -100,7 +89,7 @@ def test_keys_and_overrides():
 
 
 def test_grid_runs_and_file(tmp_path):
-    (tmp_path / "base.toml").write_text(tomli_w.dumps(tiny_base()))
+    write_scene(tmp_path / "base.toml", tiny_base())
     (tmp_path / "s.toml").write_text("""
 base = "base.toml"
 [sweep]
@@ -265,6 +254,22 @@ def test_cli_on_its_own_local_cluster(tmp_path, capsys):
     df = pd.read_csv(tmp_path / "cli" / "results.csv")
     assert sorted(df["status"]) == ["completed", "unstable"]
     assert df.loc[df["status"] == "completed", "steps"].item() == 60
+
+
+def test_cli_exits_non_zero_when_a_run_failed(tmp_path, capsys):
+    """A variation whose packing fails (an invalid parameter for that grid point):
+    exit 3, the run and its error named, the finished run kept."""
+    path = tmp_path / "s.toml"
+    path.write_text(tomli_w.dumps(sweep_dict(
+        tmp_path / "out", runs=[{"particles.seed": 0}, {"particles.max_iter": 1}], steps=20)))
+    rc = main(["sweep", str(path), "--scheduler", "inline", "--no-progress"])
+    cap = capsys.readouterr()
+    assert rc == 3, cap.err
+    assert "1 completed, 1 failed" in cap.out and "Traceback" not in cap.err
+    assert cap.err.count("lubdyn: error:") == 1
+    assert "failed" in cap.err and "packing did not converge" in " ".join(cap.err.split())
+    df = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert sorted(df["status"]) == ["completed", "failed"]
 
 
 def test_worker_killed_mid_run_is_retried_from_its_checkpoint(tmp_path, cluster):
