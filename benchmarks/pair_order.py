@@ -87,13 +87,12 @@ def main(argv=None) -> int:
         bodies = (vel, omg, st.inv_m, st.inv_i)
         imp, store = np.zeros((1, 3)), np.zeros((1, 9))
 
-        def forces(a=a, force=force, torque=torque, pf=pf):
-            explicit_pair_forces(n, a["i"], a["j"], a["e"], a["r"], a["ai"], a["aj"],
-                                 a["shift"], a["sq"], a["sh"], a["pu"], a["tw"], a["f"],
-                                 st.velocities, st.omegas, True, force, torque, False, pf)
+        def forces(pairs=pairs, coef=coef, force=force, torque=torque, pf=pf):
+            explicit_pair_forces(n, pairs, coef, (st.velocities, st.omegas, st.inv_m, st.inv_i),
+                                 True, False, (force, torque, pf))
 
         def one_pass(pairs=pairs, coef=coef, bodies=bodies, imp=imp, store=store):
-            pass_pairs_rot(n, pairs, coef, bodies, 1e-4, 1e-4, 0.0, 0.0, False, imp, store)
+            pass_pairs_rot(n, pairs, coef, bodies, (1e-4, 1e-4, 0.0, 0.0, False), imp, store)
 
         legs[name] = (forces, one_pass)
     load0 = os.getloadavg()

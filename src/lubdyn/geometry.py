@@ -6,7 +6,9 @@ a fixed order (the order of the candidate list), the centre distance ``r``, the 
 vector ``e = (r_i - r_j)/r`` (minimum image, Lees-Edwards aware) and the surface gap
 ``s = r - a_i - a_j``. All arrays are float64 in reduced units. The numba kernels
 are in :mod:`lubdyn.kernels.geometry` (re-exported here under their old names);
-this module holds the classes laws receive.
+this module holds the classes laws receive, and builds the kernels' typed records
+(:mod:`lubdyn.kernels.records`) from them: :meth:`PairGeometry.record`,
+:meth:`WallContacts.record`, :func:`box_record`.
 """
 
 from __future__ import annotations
@@ -22,6 +24,15 @@ from .kernels.geometry import (  # noqa: F401 (re-exported: the kernels' old hom
     minimum_image,
     wall_contacts_kernel,
 )
+
+
+def box_record(state, le_dv: float = 0.0) -> tuple:
+    """The ``Box`` record (:mod:`lubdyn.kernels.records`) of ``state``'s box, as the
+    plain tuple the kernels take: ``(lx, ly, lz, periodic_z, le_offset, le_dv)``;
+    ``le_dv`` [length/time] is the x-velocity of the Lees-Edwards image one box up
+    (the model's ``le_dv``; 0 without Lees-Edwards)."""
+    lx, ly, lz = state.box.lengths
+    return (lx, ly, lz, state.box.periodic_z, state.le_offset, le_dv)
 
 
 def _grow(arr: np.ndarray, n: int) -> np.ndarray:
@@ -80,34 +91,39 @@ class PairGeometry:
         offsets given, the parallel pass runs and also fills ``block_offsets``."""
         self.n_domains = int(n_domains)
         self.ensure(n_cand)
-        lx, ly, lz = state.box.lengths
         if self.threads > 1 and cand_offsets is not None:
             self._update_parallel(state, cand_i, cand_j, n_cand, reach_factor,
                                   max_gap_factor, le_dv, cand_offsets)
             return
         self.block_offsets = None
         self.start = 0
-        self.n = active_pairs_kernel(state.positions, state.radii, cand_i, cand_j, n_cand,
-                                     lx, ly, lz, state.box.periodic_z, state.le_offset, le_dv,
-                                     reach_factor, max_gap_factor,
-                                     self._i, self._j, self._r, self._e, self._s,
-                                     self._ai, self._aj, self._shift)
+        self.n = active_pairs_kernel(n_cand, (cand_i, cand_j), state.positions, state.radii,
+                                     box_record(state, le_dv), reach_factor, max_gap_factor,
+                                     self._work())
 
     def _update_parallel(self, state, cand_i, cand_j, n_cand, reach_factor, max_gap_factor,
                          le_dv, cand_offsets) -> None:
         # scratch for the thread pairs after the first (none with two threads)
         need = self.capacity if self.threads > 2 else 0
         if self._tmp is None or self._tmp[0].shape[0] != need:
-            self._tmp = tuple(_grow(a, need) for a in (
-                self._i, self._j, self._r, self._e, self._s, self._ai, self._aj, self._shift))
-        offsets = np.zeros(cand_offsets.shape[0], np.int64)
-        lx, ly, lz = state.box.lengths
-        self.start, self.n = active_pairs_parallel(
-            self.threads, cand_offsets, state.positions, state.radii, cand_i, cand_j, n_cand,
-            lx, ly, lz, state.box.periodic_z, state.le_offset, le_dv, reach_factor,
-            max_gap_factor, self._i, self._j, self._r, self._e, self._s, self._ai, self._aj,
-            self._shift, *self._tmp, offsets)
-        self.block_offsets = offsets
+            self._tmp = tuple(_grow(a, need) for a in self._work())
+        if int(cand_offsets[-1]) != n_cand:
+            raise ValueError(f"candidate block offsets end at {int(cand_offsets[-1])}, "
+                             f"not at the {n_cand} candidates")
+        self.start, self.n, self.block_offsets = active_pairs_parallel(
+            self.threads, cand_offsets, (cand_i, cand_j), state.positions, state.radii,
+            box_record(state, le_dv), reach_factor, max_gap_factor, self._work(), self._tmp)
+
+    def _work(self) -> tuple:
+        """The work arrays (full capacity) as a ``PairArrays`` record."""
+        return (self._i, self._j, self._e, self._r, self._ai, self._aj, self._shift, self._s)
+
+    def record(self) -> tuple:
+        """The active pairs as the ``PairArrays`` record the kernels take (views):
+        ``(i, j, e, r, ai, aj, shift, gap)``."""
+        s, t = self.start, self.start + self.n
+        return (self._i[s:t], self._j[s:t], self._e[s:t], self._r[s:t], self._ai[s:t],
+                self._aj[s:t], self._shift[s:t], self._s[s:t])
 
     def view(self, a: int, b: int) -> PairView:
         """The active pairs ``a:b`` as a :class:`PairView` (views, no copies): what
@@ -184,8 +200,14 @@ class WallContacts:
             self._h = np.zeros(cap)
             self._nz = np.zeros(cap)
         self.n = wall_contacts_kernel(state.positions, state.radii, state.box.lengths[2],
-                                      gap_factor, self._p, self._w, self._h, self._nz)
+                                      gap_factor, (self._p, self._w, self._nz, self._h))
         self.a = state.radii[self.p]
+
+    def record(self) -> tuple:
+        """The wall pairs as the ``WallArrays`` record the kernels take (views):
+        ``(p, wall, nz, gap)``."""
+        n = self.n
+        return (self._p[:n], self._w[:n], self._nz[:n], self._h[:n])
 
     p = property(lambda self: self._p[: self.n])
     wall = property(lambda self: self._w[: self.n])

@@ -26,11 +26,11 @@ def test_pair_bound_is_below_every_new_gap(seed, dt, vscale):
     radii = rng.uniform(0.2, 0.5, n)
     ci, cj = np.triu_indices(n, 1)
     cap = len(ci)
-    out = [np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap),
-           np.zeros((cap, 3)), np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap)]
-    m = active_pairs_kernel(pos, radii, ci.astype(np.int64), cj.astype(np.int64), cap, box, box,
-                            box, False, 0.0, 0.0, 4.0, np.inf, *out)
-    pi, pj, e, s = out[0][:m], out[1][:m], out[3][:m], out[4][:m]
+    out = (np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros((cap, 3)),
+           np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap))
+    m = active_pairs_kernel(cap, (ci.astype(np.int64), cj.astype(np.int64)), pos, radii,
+                            (box, box, box, False, 0.0, 0.0), 4.0, np.inf, out)  # PairArrays
+    pi, pj, e, s = out[0][:m], out[1][:m], out[2][:m], out[7][:m]
     keep = s > 0  # the bound is about pairs that start apart
     pi, pj, e, s = pi[keep], pj[keep], e[keep], s[keep]
     vel = rng.normal(scale=vscale, size=(n, 3))
@@ -44,7 +44,7 @@ def test_pair_bound_is_below_every_new_gap(seed, dt, vscale):
     else:
         return  # no certificate, nothing to check
     new = pos + dt * vel
-    g, _ = current_min_gap(new, radii, pi, pj, len(pi), 1e9, 1e9, 1e9, False, 0.0)
+    g, _ = current_min_gap(len(pi), (pi, pj), new, radii, (1e9, 1e9, 1e9, False, 0.0, 0.0))
     if len(pi):
         assert bound[0] <= g + 1e-12
         assert g > 0  # the limiter keeps every pair apart

@@ -122,19 +122,20 @@ def test_active_block_offsets_match_filtered_candidates(domain_width):
     assert ndom == (1 if domain_width is None else 4)
     for pieces in (2, 3, 7):
         cap = nb_.n_pairs + 1
-        out = [np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap),
-               np.zeros((cap, 3)), np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap)]
+        out = (np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros((cap, 3)),
+               np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap), np.zeros(cap))
         # two pieces meet in place and need no scratch
-        tmp = [np.zeros((0,) + a.shape[1:], a.dtype) if pieces == 2 else np.zeros_like(a)
-               for a in out]
-        off = np.zeros_like(cand_off)
+        tmp = tuple(np.zeros((0,) + a.shape[1:], a.dtype) if pieces == 2 else np.zeros_like(a)
+                    for a in out)
         lx, ly, lz = st.box.lengths
-        start, n = active_pairs_parallel(pieces, cand_off, st.positions, st.radii, nb_.pairs_i,
-                                  nb_.pairs_j, nb_.n_pairs, lx, ly, lz, st.box.periodic_z,
-                                  0.0, 0.0, 3.0, 1.0, *out, *tmp, off)
+        start, n, off = active_pairs_parallel(pieces, cand_off, (nb_.pairs_i, nb_.pairs_j),
+                                              st.positions, st.radii,
+                                              (lx, ly, lz, st.box.periodic_z, 0.0, 0.0), 3.0,
+                                              1.0, out, tmp)
         assert n == len(ref[0])
         assert 0 <= start <= nb_.n_pairs - n
-        out = [a[start:start + n] for a in out]
+        # the PairArrays fields in the order of ref
+        out = [out[k][start:start + n] for k in (0, 1, 3, 2, 7, 4, 5, 6)]
         for x, y in zip(ref, out, strict=True):
             assert np.array_equal(x, y)
         # active block offsets: candidates kept before each candidate block offset
@@ -210,31 +211,30 @@ def test_sweep_kernels_with_overflow_block_identical():
             for _ in range(3):
                 pairs = as_record(PairArrays(pi, pj, e, r, ai, aj, shift, gap))
                 coef = as_record(PairCoefficients(sq, sh, pu, tw, f, kst))
-                rot = (pairs, coef, as_record(Bodies(v, w, inv_m, inv_i)), 1e-3, 1e-3, 0.5e3,
-                       iterate, accumulate, imp, store)
-                trans = (pairs, coef, as_record(Bodies(vt, vt, inv_m, inv_m)), 1e-3, 1e-3,
-                         0.5e3, iterate, accumulate, imp_t, store_t)
+                params = (1e-3, 1e-3, 0.5e3, iterate, accumulate)  # PassParams
+                rot = (pairs, coef, as_record(Bodies(v, w, inv_m, inv_i)), params, imp, store)
+                trans = (pairs, coef, as_record(Bodies(vt, vt, inv_m, inv_m)), params, imp_t,
+                         store_t)
                 if par:
-                    pair_pass.pass_pairs_rot_parallel(3, offsets, 0, 1, *rot)
-                    pair_pass.pass_pairs_trans_parallel(3, offsets, 0, 1, *trans)
+                    pair_pass.pass_pairs_rot_parallel(3, (offsets, 0, 1), *rot)
+                    pair_pass.pass_pairs_trans_parallel(3, (offsets, 0, 1), *trans)
                 else:
                     pair_pass.pass_pairs_rot(n, *rot)
                     pair_pass.pass_pairs_trans(n, *trans)
             bound = np.full(1, np.inf)
-            c = (gap_limit.project_gap_limits_parallel(3, offsets, 0, 1, pi, pj, e, shift, gap, v,
-                                                       inv_m, 10.0, accumulate, imp, 1e-3,
-                                                       bound) if par else
-                 gap_limit.project_gap_limits(n, pi, pj, e, shift, gap, v, inv_m, 10.0, accumulate,
-                                       imp, 1e-3, bound))
+            bodies = as_record(Bodies(v, w, inv_m, inv_i))
+            c = (gap_limit.project_gap_limits_parallel(3, (offsets, 0, 1), pairs, bodies, 10.0,
+                                                       1e-3, accumulate, imp, bound) if par else
+                 gap_limit.project_gap_limits(n, pairs, bodies, 10.0, 1e-3, accumulate, imp,
+                                              bound))
             force, torque = np.zeros((npart, 3)), np.zeros((npart, 3))
             pf = np.zeros((n, 3))
             if par:
-                forces.explicit_pair_forces_parallel(3, offsets, 0, 1, pi, pj, e, r, ai, aj, shift,
-                                                     sq, sh, pu, tw, f, v, w, True, force,
-                                                     torque, True, pf)
+                forces.explicit_pair_forces_parallel(3, (offsets, 0, 1), pairs, coef, bodies,
+                                                     True, True, (force, torque, pf))
             else:
-                forces.explicit_pair_forces(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, v,
-                                        w, True, force, torque, True, pf)
+                forces.explicit_pair_forces(n, pairs, coef, bodies, True, True,
+                                            (force, torque, pf))
             out.append((v, w, imp, store, vt, imp_t, store_t, c, bound, force, torque, pf))
         for x, y in zip(*out, strict=True):
             assert np.array_equal(x, y)

@@ -88,9 +88,9 @@ def test_each_part_is_its_laws_force():
     lub.add_pair_resistance(g, s, res)
     pf = np.zeros((n, 3))
     f, t = np.zeros((s.n, 3)), np.zeros((s.n, 3))
-    explicit_pair_forces(n, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, res.squeeze, res.shear,
-                         res.pump, res.twist, np.zeros(n), s.velocities, s.omegas, True, f, t,
-                         True, pf)
+    explicit_pair_forces(n, g.record(), (res.squeeze, res.shear, res.pump, res.twist,
+                                         np.zeros(n), np.zeros(n)),
+                         (s.velocities, s.omegas, s.inv_m, s.inv_i), True, True, (f, t, pf))
     row = {"shear_rate_eff": 0.7}
     row.update(ContactStress(every=1).sample(ctx, row))
     lub_alone = eta_of(pf)

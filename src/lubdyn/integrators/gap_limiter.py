@@ -29,17 +29,16 @@ def projection_pass(dt, model, g, gn, wl, wn, v, inv_m, lim, coff, accumulate, i
     gap. ``coff``: block offsets of the parallel pass (None: serial)."""
     bound[0] = np.inf
     c = 0
+    bodies = (v, v, inv_m, inv_m)  # Bodies record: the angular fields are not read
     if gn and coff is not None:
-        c += project_gap_limits_parallel(model.threads, coff, g.n_domains,
-                                         model.parallel_min_block, g.i, g.j, g.e,
-                                         g.shift, g.s, v, inv_m, lim, accumulate, imp,
-                                         dt, bound)
+        c += project_gap_limits_parallel(model.threads,
+                                         (coff, g.n_domains, model.parallel_min_block),
+                                         g.record(), bodies, lim, dt, accumulate, imp, bound)
     elif gn:
-        c += project_gap_limits(gn, g.i, g.j, g.e, g.shift, g.s, v, inv_m, lim,
-                                accumulate, imp, dt, bound)
+        c += project_gap_limits(gn, g.record(), bodies, lim, dt, accumulate, imp, bound)
     if wn:
-        c += project_wall_limits(wn, wl.p, wl.wall, wl.nz, wl.h, v, model.vwall, lim,
-                                 accumulate, wimp, inv_m, dt, bound)
+        c += project_wall_limits(wn, wl.record(), bodies, model.vwall, lim, dt, accumulate,
+                                 wimp, bound)
     return c
 
 

@@ -46,20 +46,19 @@ def advance_le_offset(state, boundary, dt) -> None:
 
 def advance_positions(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv, threads=1):
     """:func:`advance_positions_kernel` on ``threads`` threads."""
+    box = (lx, ly, lz, periodic_z, le_offset, le_dv)  # the kernels' Box record
     if threads > 1:
-        return advance_positions_parallel(threads, pos, vel, dt, lx, ly, lz, periodic_z,
-                                          le_offset, le_dv)
-    return advance_positions_kernel(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv)
+        return advance_positions_parallel(threads, pos, vel, dt, box)
+    return advance_positions_kernel(pos, vel, dt, box)
 
 
 def advance_positions_quadratic(pos, vel, force, inv_m, dt, lx, ly, lz, periodic_z,
                                 le_offset, le_dv, threads=1):
     """:func:`advance_positions_quadratic_kernel` on ``threads`` threads."""
+    box = (lx, ly, lz, periodic_z, le_offset, le_dv)  # the kernels' Box record
     if threads > 1:
-        return advance_positions_quadratic_parallel(threads, pos, vel, force, inv_m, dt, lx,
-                                                    ly, lz, periodic_z, le_offset, le_dv)
-    return advance_positions_quadratic_kernel(pos, vel, force, inv_m, dt, lx, ly, lz,
-                                              periodic_z, le_offset, le_dv)
+        return advance_positions_quadratic_parallel(threads, pos, vel, force, inv_m, dt, box)
+    return advance_positions_quadratic_kernel(pos, vel, force, inv_m, dt, box)
 
 
 def kick(vel, force, inv_m, c, out, threads=1):

@@ -37,6 +37,7 @@ def one_pass(model, state, gn, wn, coff, v, w, h, lookahead, accumulate, imp, wi
     """
     g = model.geometry
     res, frc = model.res, model.forces
+    params = (lookahead, h, lim, relax, accumulate)                              # PassParams
     if gn:
         # the records of lubdyn.kernels.records, built as plain tuples (fields in order)
         pairs = (g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, g.s)                 # PairArrays
@@ -48,14 +49,14 @@ def one_pass(model, state, gn, wn, coff, v, w, h, lookahead, accumulate, imp, wi
         run = pass_pairs_rot if w is not None else pass_pairs_trans
         if coff is not None:
             run = pass_pairs_rot_parallel if w is not None else pass_pairs_trans_parallel
-            run(model.threads, coff, g.n_domains, model.parallel_min_block, pairs, coef,
-                bodies, lookahead, h, lim, relax, accumulate, imp, store)
+            run(model.threads, (coff, g.n_domains, model.parallel_min_block),   # Schedule
+                pairs, coef, bodies, params, imp, store)
         else:
-            run(gn, pairs, coef, bodies, lookahead, h, lim, relax, accumulate, imp, store)
+            run(gn, pairs, coef, bodies, params, imp, store)
     if wn:
         wl = model.walls
         pass_walls(wn, (wl.p, wl.wall, wl.nz, wl.h),                            # WallArrays
                    (model.wres.normal, model.wres.tangential, model.wforces.force,
                     model.wforces.stiffness),                                    # WallCoefficients
-                   v, state.inv_m, model.vwall, lookahead, h, lim, relax, accumulate, wimp,
+                   (v, v, state.inv_m, state.inv_m), model.vwall, params, wimp,  # Bodies
                    wstore)

@@ -235,14 +235,14 @@ class SemiImplicit(Integrator):
         s = 0.0
         if model.has_pairs and g.n:
             if getattr(model, "threads", 1) > 1:
-                s = max_stiffness_parallel(model.threads, g.n, g.i, g.j, model.res.squeeze,
-                                           model.forces.stiffness, lookahead, state.inv_m)
+                s = max_stiffness_parallel(model.threads, g.n, g.record(),
+                                           model.pair_coefficients(), lookahead, state.inv_m)
             else:
-                s = max_stiffness(g.n, g.i, g.j, model.res.squeeze, model.forces.stiffness,
-                                  lookahead, state.inv_m)
+                s = max_stiffness(g.n, g.record(), model.pair_coefficients(), lookahead,
+                                  state.inv_m)
         if model.has_wall_pairs and model.walls.n:
             w = model.walls
-            s = max(s, max_wall_stiffness(w.n, w.p, model.wres.normal, model.wforces.stiffness,
+            s = max(s, max_wall_stiffness(w.n, w.record(), model.wall_coefficients(),
                                           lookahead, state.inv_m))
         return s * self.dt / max(self.control.n, 1)
 

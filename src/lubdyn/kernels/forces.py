@@ -12,8 +12,11 @@ Examples
 --------
 >>> import numpy as np
 >>> from lubdyn.kernels.forces import max_stiffness
->>> max_stiffness(1, np.array([0]), np.array([1]), np.array([2.0]), np.array([10.0]),
-...               0.1, np.array([0.5, 0.5]))   # (2 + 0.1 * 10) * (0.5 + 0.5)
+>>> from lubdyn.kernels.records import PairArrays, PairCoefficients, as_record
+>>> one = np.ones(1)
+>>> pairs = as_record(PairArrays(np.array([0]), np.array([1]), np.ones((1, 3)), *(one,) * 5))
+>>> coef = as_record(PairCoefficients(np.array([2.0]), *(one,) * 4, np.array([10.0])))
+>>> max_stiffness(1, pairs, coef, 0.1, np.array([0.5, 0.5]))  # (2 + 0.1 * 10) * (0.5 + 0.5)
 3.0
 """
 
@@ -22,13 +25,24 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .records import coefficients_slice, pairs_slice
 from .schedule import piece, schedule
 
 
 @nb.njit(cache=True)
-def explicit_pair_forces(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, vel, omg,
-                         rotation, force, torque, store, pair_force):
-    """Accumulate the pair-form forces (and torques) at the current velocities."""
+def explicit_pair_forces(n, pairs, coef, bodies, rotation, store, out):
+    """Accumulate the pair-form forces (and torques) of the first ``n`` pairs at the
+    current velocities.
+
+    ``pairs`` (``PairArrays``), ``coef`` (``PairCoefficients``; ``stiffness`` not
+    read), ``bodies`` (``Bodies``: ``vel``, and ``omg`` with ``rotation``; masses not
+    read) are records of ``lubdyn.kernels.records``; ``out`` (``ForceSums``):
+    ``force`` and, with ``rotation``, ``torque`` are added to; with ``store`` the
+    force on i of each pair is written to ``pair_force[k]``."""
+    pi, pj, e, r, ai, aj, shift, _gap = pairs
+    sq, sh, pu, tw, f, _kst = coef
+    vel, omg, _inv_m, _inv_i = bodies
+    force, torque, pair_force = out
     for k in range(n):
         i = pi[k]
         j = pj[k]
@@ -86,8 +100,17 @@ def explicit_pair_forces(n, pi, pj, e, r, ai, aj, shift, sq, sh, pu, tw, f, vel,
 
 
 @nb.njit(cache=True)
-def explicit_wall_forces(n, wp, ww, wnz, kn_arr, kt_arr, f, vel, vwall, force, store,
-                         wall_force):
+def explicit_wall_forces(n, walls, coef, vel, vwall, store, out):
+    """Accumulate the forces of the first ``n`` particle-wall pairs at the velocities
+    ``vel`` [length/time] (walls moving at ``vwall[w]``).
+
+    ``walls`` (``WallArrays``; ``gap`` not read), ``coef`` (``WallCoefficients``;
+    ``stiffness`` not read); ``out`` (``WallForceSums``): ``force`` [force] on the
+    particles is added to, and with ``store`` the reaction on each wall to
+    ``wall_force[w]``."""
+    wp, ww, wnz, _gap = walls
+    kn_arr, kt_arr, f, _kst = coef
+    force, wall_force = out
     for k in range(n):
         p = wp[k]
         w = ww[k]
@@ -108,8 +131,15 @@ def explicit_wall_forces(n, wp, ww, wnz, kn_arr, kt_arr, f, vel, vwall, force, s
 
 
 @nb.njit(cache=True)
-def max_stiffness(n, pi, pj, sq, kst, lookahead, inv_m):
-    """``max_k (squeeze + lookahead k) (1/m_i + 1/m_j)`` [1/time] over the pairs."""
+def max_stiffness(n, pairs, coef, lookahead, inv_m):
+    """``max_k (squeeze + lookahead k) (1/m_i + 1/m_j)`` [1/time] over the first ``n``
+    pairs (``pairs``: ``PairArrays``, only ``i, j`` read; ``coef``:
+    ``PairCoefficients``, only ``squeeze, stiffness`` read); ``lookahead`` [time],
+    ``inv_m`` [1/mass]."""
+    pi = pairs[0]
+    pj = pairs[1]
+    sq = coef[0]
+    kst = coef[5]
     m = 0.0
     for k in range(n):
         x = (sq[k] + lookahead * kst[k]) * (inv_m[pi[k]] + inv_m[pj[k]])
@@ -119,7 +149,13 @@ def max_stiffness(n, pi, pj, sq, kst, lookahead, inv_m):
 
 
 @nb.njit(cache=True)
-def max_wall_stiffness(n, wp, kn, kst, lookahead, inv_m):
+def max_wall_stiffness(n, walls, coef, lookahead, inv_m):
+    """``max_k (normal + lookahead k) / m_p`` [1/time] over the first ``n`` wall pairs
+    (``walls``: ``WallArrays``, only ``p`` read; ``coef``: ``WallCoefficients``,
+    only ``normal, stiffness`` read)."""
+    wp = walls[0]
+    kn = coef[0]
+    kst = coef[3]
     m = 0.0
     for k in range(n):
         x = (kn[k] + lookahead * kst[k]) * inv_m[wp[k]]
@@ -129,36 +165,37 @@ def max_wall_stiffness(n, wp, kn, kst, lookahead, inv_m):
 
 
 @nb.njit(parallel=True, cache=True)
-def explicit_pair_forces_parallel(nt, offsets, ndom, min_block, pi, pj, e, r, ai, aj, shift,
-                                  sq, sh, pu, tw, f, vel, omg, rotation, force, torque, store,
-                                  pair_force):
-    """:func:`~lubdyn.kernels.forces.explicit_pair_forces` in the phases
-    of :func:`~lubdyn.kernels.schedule.schedule` (every particle receives its contributions in list
-    order)."""
+def explicit_pair_forces_parallel(nt, sched, pairs, coef, bodies, rotation, store, out):
+    """:func:`~lubdyn.kernels.forces.explicit_pair_forces` over the list in the phases
+    of :func:`~lubdyn.kernels.schedule.schedule` (``sched``: a ``Schedule`` record;
+    every particle receives its contributions in list order)."""
+    offsets, ndom, min_block = sched
+    force, torque, pair_force = out
     ranges, serial = schedule(offsets, ndom, min_block, nt)
     for q in range(ranges.shape[0]):
         if serial[q]:  # no parallel region for a short or serial block
             a = ranges[q, 0, 0]
             b = ranges[q, 0, 1]
-            explicit_pair_forces(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
-                                 shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
-                                 vel, omg, rotation, force, torque, store, pair_force[a:b])
+            explicit_pair_forces(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
+                                 bodies, rotation, store,
+                                 (force, torque, pair_force[a:b]))
             continue
         for t in nb.prange(nt):
             a = ranges[q, t, 0]
             b = ranges[q, t, 1]
-            explicit_pair_forces(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
-                                 shift[a:b], sq[a:b], sh[a:b], pu[a:b], tw[a:b], f[a:b],
-                                 vel, omg, rotation, force, torque, store, pair_force[a:b])
+            explicit_pair_forces(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
+                                 bodies, rotation, store,
+                                 (force, torque, pair_force[a:b]))
 
 
 @nb.njit(parallel=True, cache=True)
-def max_stiffness_parallel(nt, n, pi, pj, sq, kst, lookahead, inv_m):
+def max_stiffness_parallel(nt, n, pairs, coef, lookahead, inv_m):
     """:func:`~lubdyn.kernels.forces.max_stiffness` in equal pieces."""
     part = np.zeros(nt)
     for t in nb.prange(nt):
         s, b = piece(0, n, t, nt)
-        part[t] = max_stiffness(b - s, pi[s:b], pj[s:b], sq[s:b], kst[s:b], lookahead, inv_m)
+        part[t] = max_stiffness(b - s, pairs_slice(pairs, s, b), coefficients_slice(coef, s, b),
+                                lookahead, inv_m)
     m = 0.0
     for t in range(nt):
         if part[t] > m:

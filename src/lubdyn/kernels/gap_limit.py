@@ -11,11 +11,14 @@ Examples
 --------
 >>> import numpy as np
 >>> from lubdyn.kernels.gap_limit import project_gap_limits
+>>> from lubdyn.kernels.records import Bodies, PairArrays, as_record
 >>> vel = np.array([[-1.0, 0, 0], [1.0, 0, 0]])      # closing at 2 [length/time]
 >>> bound = np.full(1, np.inf)
->>> project_gap_limits(1, np.array([0]), np.array([1]), np.array([[1.0, 0, 0]]),
-...                    np.zeros(1), np.array([0.1]), vel, np.ones(2), 5.0, False,
-...                    np.zeros((1, 3)), 0.1, bound)
+>>> pairs = as_record(PairArrays(np.array([0]), np.array([1]), np.array([[1.0, 0, 0]]),
+...                              np.full(1, 2.1), np.ones(1), np.ones(1), np.zeros(1),
+...                              np.array([0.1])))
+>>> bodies = as_record(Bodies(vel, vel, np.ones(2), np.ones(2)))
+>>> project_gap_limits(1, pairs, bodies, 5.0, 0.1, False, np.zeros((1, 3)), bound)
 1
 >>> vel[:, 0].tolist()       # now closing at limit * gap = 0.5
 [-0.25, 0.25]
@@ -26,13 +29,18 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .records import pairs_slice
 from .schedule import schedule
 
 
 @nb.njit(cache=True)
-def project_gap_limits(n, pi, pj, e, shift, gap, vel, inv_m, limit, accumulate, imp, h_total,
-                       bound):
-    """One projection pass of the gap limiter over the pairs (in pass order).
+def project_gap_limits(n, pairs, bodies, limit, h_total, accumulate, imp, bound):
+    """One projection pass of the gap limiter over the first ``n`` pairs (in pass order).
+
+    ``pairs`` (``PairArrays``; ``r, ai, aj`` not read) and ``bodies`` (``Bodies``:
+    ``vel`` updated in place, ``inv_m``; ``omg, inv_i`` not read) are records of
+    ``lubdyn.kernels.records``; ``limit`` [1/time], ``h_total`` [time]; with
+    ``accumulate`` the impulse on i of each corrected pair is added to ``imp[k]``.
 
     For every pair whose normal velocity would close more than ``limit * gap`` per
     unit time, apply the pair impulse along e that brings it to that bound; returns
@@ -44,6 +52,8 @@ def project_gap_limits(n, pi, pj, e, shift, gap, vel, inv_m, limit, accumulate, 
     bound on every gap after the position update ``r += h_total v`` (the new
     separation ``d + h dv`` is at least as long as its projection on e).
     """
+    pi, pj, e, _r, _ai, _aj, shift, gap = pairs
+    vel, _omg, inv_m, _inv_i = bodies
     count = 0
     b = bound[0]
     for k in range(n):
@@ -77,10 +87,14 @@ def project_gap_limits(n, pi, pj, e, shift, gap, vel, inv_m, limit, accumulate, 
 
 
 @nb.njit(cache=True)
-def project_wall_limits(n, wp, ww, wnz, gap, vel, vwall, limit, accumulate, wall_imp, inv_m,
-                        h_total, bound):
-    """The gap limiter for particle-wall pairs (see :func:`project_gap_limits`);
-    ``bound[0]`` is lowered to the smallest wall gap after ``z += h_total v_z``."""
+def project_wall_limits(n, walls, bodies, vwall, limit, h_total, accumulate, wall_imp, bound):
+    """The gap limiter for the first ``n`` particle-wall pairs (``walls``: a
+    ``WallArrays`` record; walls moving at ``vwall[w]``; see
+    :func:`project_gap_limits`); with ``accumulate`` the impulse on each wall is
+    added to ``wall_imp[w]``; ``bound[0]`` is lowered to the smallest wall gap after
+    ``z += h_total v_z``."""
+    wp, ww, wnz, gap = walls
+    vel, _omg, inv_m, _inv_i = bodies
     count = 0
     b = bound[0]
     for k in range(n):
@@ -103,11 +117,13 @@ def project_wall_limits(n, wp, ww, wnz, gap, vel, vwall, limit, accumulate, wall
 
 
 @nb.njit(parallel=True, cache=True)
-def project_gap_limits_parallel(nt, offsets, ndom, min_block, pi, pj, e, shift, gap, vel,
-                                inv_m, limit, accumulate, imp, h_total, bound):
+def project_gap_limits_parallel(nt, sched, pairs, bodies, limit, h_total, accumulate, imp,
+                                bound):
     """:func:`~lubdyn.kernels.gap_limit.project_gap_limits` in the phases of
-    :func:`~lubdyn.kernels.schedule.schedule`; returns the number of pairs corrected and lowers
-    ``bound[0]`` to the smallest certified post-step gap, as the serial pass does."""
+    :func:`~lubdyn.kernels.schedule.schedule` (``sched``: a ``Schedule`` record);
+    returns the number of pairs corrected and lowers ``bound[0]`` to the smallest
+    certified post-step gap, as the serial pass does."""
+    offsets, ndom, min_block = sched
     ranges, serial = schedule(offsets, ndom, min_block, nt)
     part = np.zeros(nt, np.int64)
     bounds = np.full((nt, 1), np.inf)
@@ -115,16 +131,14 @@ def project_gap_limits_parallel(nt, offsets, ndom, min_block, pi, pj, e, shift, 
         if serial[q]:  # no parallel region for a short or serial block
             a = ranges[q, 0, 0]
             b = ranges[q, 0, 1]
-            part[0] += project_gap_limits(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b],
-                                          gap[a:b], vel, inv_m, limit, accumulate, imp[a:b],
-                                          h_total, bounds[0])
+            part[0] += project_gap_limits(b - a, pairs_slice(pairs, a, b), bodies, limit,
+                                          h_total, accumulate, imp[a:b], bounds[0])
             continue
         for t in nb.prange(nt):
             a = ranges[q, t, 0]
             b = ranges[q, t, 1]
-            part[t] += project_gap_limits(b - a, pi[a:b], pj[a:b], e[a:b], shift[a:b],
-                                          gap[a:b], vel, inv_m, limit, accumulate, imp[a:b],
-                                          h_total, bounds[t])
+            part[t] += project_gap_limits(b - a, pairs_slice(pairs, a, b), bodies, limit,
+                                          h_total, accumulate, imp[a:b], bounds[t])
     count = 0
     for t in range(nt):
         count += part[t]

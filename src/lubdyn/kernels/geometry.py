@@ -20,6 +20,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .records import candidates_slice, pairs_tail
 from .schedule import piece
 
 
@@ -47,11 +48,13 @@ def minimum_image(dx, dy, dz, lx, ly, lz, periodic_z, le_offset):
 
 
 @nb.njit(cache=True, inline="always")
-def _store_if_active(k, w, pos, radii, cand_i, cand_j, lx, ly, lz, periodic_z, le_offset,
-                     le_dv, reach_factor, max_gap_factor, out_i, out_j, out_r, out_e, out_s,
-                     out_ai, out_aj, out_shift):
-    """Test candidate ``k``; if it is active, write it at output slot ``w`` and
-    return True (the one place where a pair's geometry is computed)."""
+def _store_if_active(k, w, cand, pos, radii, box, reach_factor, max_gap_factor, out):
+    """Test candidate ``k`` (``cand``: a ``Candidates`` record); if it is active,
+    write it at slot ``w`` of ``out`` (a ``PairArrays`` record) and return True (the
+    one place where a pair's geometry is computed)."""
+    cand_i, cand_j = cand
+    lx, ly, lz, periodic_z, le_offset, le_dv = box
+    out_i, out_j, out_e, out_r, out_ai, out_aj, out_shift, out_s = out
     i = cand_i[k]
     j = cand_j[k]
     dz0 = pos[i, 2] - pos[j, 2]
@@ -82,47 +85,45 @@ def _store_if_active(k, w, pos, radii, cand_i, cand_j, lx, ly, lz, periodic_z, l
 
 
 @nb.njit(cache=True)
-def active_pairs_kernel(pos, radii, cand_i, cand_j, n_cand, lx, ly, lz, periodic_z,
-                        le_offset, le_dv, reach_factor, max_gap_factor,
-                        out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
-    """Keep candidates with ``r < reach_factor (a_i + a_j)/2`` and gap below
-    ``max_gap_factor * a_e`` (a_e = 2 a_i a_j / (a_i + a_j)), in candidate order,
-    at the head of the outputs; return the count.
+def active_pairs_kernel(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out):
+    """Keep the first ``n_cand`` candidates (``cand``: ``Candidates``) with ``r <
+    reach_factor (a_i + a_j)/2`` and gap below ``max_gap_factor * a_e`` (a_e = 2 a_i
+    a_j / (a_i + a_j)), in candidate order, at the head of ``out`` (``PairArrays``);
+    return the count. ``pos`` (N, 3) [length], ``radii`` [length], ``box`` a ``Box``
+    record (the records of ``lubdyn.kernels.records``).
 
-    ``out_shift`` receives the x-velocity of j's image relative to j (Lees-Edwards:
-    ``k_z gdot Lz`` for a pair across the z boundary, else 0)."""
+    ``out.shift`` receives the x-velocity of j's image relative to j (Lees-Edwards:
+    ``k_z le_dv`` for a pair across the z boundary, else 0)."""
     n = 0
     for k in range(n_cand):
-        if _store_if_active(k, n, pos, radii, cand_i, cand_j, lx, ly, lz, periodic_z,
-                            le_offset, le_dv, reach_factor, max_gap_factor, out_i, out_j,
-                            out_r, out_e, out_s, out_ai, out_aj, out_shift):
+        if _store_if_active(k, n, cand, pos, radii, box, reach_factor, max_gap_factor, out):
             n += 1
     return n
 
 
 @nb.njit(cache=True)
-def active_pairs_tail_kernel(pos, radii, cand_i, cand_j, n_cand, lx, ly, lz, periodic_z,
-                             le_offset, le_dv, reach_factor, max_gap_factor, end,
-                             out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
+def active_pairs_tail_kernel(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, end,
+                             out):
     """As :func:`active_pairs_kernel`, but the active pairs end at output slot
     ``end`` (they fill ``[end - count, end)``, still in candidate order); return
     the count. The candidates are visited last to first."""
     n = 0
     for k in range(n_cand - 1, -1, -1):
-        if _store_if_active(k, end - 1 - n, pos, radii, cand_i, cand_j, lx, ly, lz,
-                            periodic_z, le_offset, le_dv, reach_factor, max_gap_factor,
-                            out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift):
+        if _store_if_active(k, end - 1 - n, cand, pos, radii, box, reach_factor,
+                            max_gap_factor, out):
             n += 1
     return n
 
 
 @nb.njit(cache=True)
-def wall_contacts_kernel(pos, radii, lz, gap_factor, out_p, out_w, out_h, out_nz):
-    """Particle-wall pairs with surface gap ``h < gap_factor * a``.
+def wall_contacts_kernel(pos, radii, lz, gap_factor, out):
+    """Particle-wall pairs with surface gap ``h < gap_factor * a``, written to the
+    head of ``out`` (a ``WallArrays`` record); returns their count.
 
     Wall 0 is the bottom (z = 0, normal +z), wall 1 the top (z = Lz, normal -z).
-    ``out_nz`` is the z component of the unit normal pointing from wall to particle.
+    ``out.nz`` is the z component of the unit normal pointing from wall to particle.
     """
+    out_p, out_w, out_nz, out_h = out
     n = 0
     for p in range(pos.shape[0]):
         a = radii[p]
@@ -145,9 +146,12 @@ def wall_contacts_kernel(pos, radii, lz, gap_factor, out_p, out_w, out_h, out_nz
 
 
 @nb.njit(cache=True)
-def current_min_gap(pos, radii, pi, pj, n, lx, ly, lz, periodic_z, le_offset):
-    """Smallest surface gap over the given pairs at the current positions, and the
-    index of that pair (-1 if none)."""
+def current_min_gap(n, pairs, pos, radii, box):
+    """Smallest surface gap [length] over the first ``n`` pairs (``pairs``: a
+    ``Candidates`` record of their indices) at the positions ``pos``, and the index
+    of that pair (-1 if none)."""
+    pi, pj = pairs
+    lx, ly, lz, periodic_z, le_offset, _le_dv = box
     best = np.inf
     arg = -1
     for k in range(n):
@@ -194,25 +198,27 @@ def _geometry_pieces(cand_offsets, n_cand, nt):
 
 
 @nb.njit(parallel=True, cache=True)
-def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, lx, ly,
-                          lz, periodic_z, le_offset, le_dv, reach_factor, max_gap_factor,
-                          out_i, out_j, out_r, out_e, out_s, out_ai, out_aj, out_shift,
-                          tmp_i, tmp_j, tmp_r, tmp_e, tmp_s, tmp_ai, tmp_aj, tmp_shift,
-                          out_offsets):
+def active_pairs_parallel(nt, cand_offsets, cand, pos, radii, box, reach_factor,
+                          max_gap_factor, out, tmp):
     """:func:`~lubdyn.kernels.geometry.active_pairs_kernel` on ``nt`` equal candidate ranges
-    at once; returns ``(start, count)``: the active list is ``out_*[start:start +
-    count]``, in candidate order.
+    at once; returns ``(start, count, offsets)``: the active list is ``out[start:start
+    + count]`` (every field of the ``PairArrays`` record ``out``), in candidate order,
+    and ``offsets`` its block offsets.
 
     Threads work in pairs that meet: the even thread of a pair fills its active
     pairs backwards so that they end where its candidate range ends
     (:func:`~lubdyn.kernels.geometry.active_pairs_tail_kernel`), the odd thread forwards
     from there, so the two results touch and nothing is moved. With two threads
-    the list is thus complete in place; further pairs of threads fill ``tmp_*``
-    (candidate capacity), copied behind the first pair's list afterwards.
-    ``cand_offsets`` are the candidate block offsets (ending at ``n_cand``);
-    ``out_offsets`` (same length) receives those of the active list, relative to
-    ``start``.
+    the list is thus complete in place; further pairs of threads fill ``tmp``
+    (a ``PairArrays`` record of candidate capacity), copied behind the first pair's
+    list afterwards. ``cand_offsets`` are the candidate block offsets (int64,
+    ending at the candidate count); the returned ``offsets`` (same length) are those
+    of the active list, relative to ``start``.
     """
+    n_cand = cand_offsets[cand_offsets.shape[0] - 1]
+    out_offsets = np.zeros(cand_offsets.shape[0], np.int64)
+    out_i, out_j, out_e, out_r, out_ai, out_aj, out_shift, out_s = out
+    tmp_i, tmp_j, tmp_e, tmp_r, tmp_ai, tmp_aj, tmp_shift, tmp_s = tmp
     ncol = cand_offsets.shape[0] - 1
     starts, ends, first = _geometry_pieces(cand_offsets, n_cand, nt)
     npc = starts.shape[0]
@@ -222,23 +228,15 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
         lo = (n_cand * t) // nt
         hi = (n_cand * (t + 1)) // nt
         # thread pair 0 writes the final list; later pairs write the scratch
-        oi = out_i if t < 2 else tmp_i
-        oj = out_j if t < 2 else tmp_j
-        orr = out_r if t < 2 else tmp_r
-        oe = out_e if t < 2 else tmp_e
-        os_ = out_s if t < 2 else tmp_s
-        oai = out_ai if t < 2 else tmp_ai
-        oaj = out_aj if t < 2 else tmp_aj
-        osh = out_shift if t < 2 else tmp_shift
+        o = out if t < 2 else tmp
         run = 0
         if t % 2 == 0:  # pieces last to first, the list ending at hi
             for q in range(first[t + 1] - 1, first[t] - 1, -1):
                 a = starts[q]
                 b = ends[q]
                 kept[q] = active_pairs_tail_kernel(
-                    pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                    le_offset, le_dv, reach_factor, max_gap_factor, hi - run, oi, oj, orr,
-                    oe, os_, oai, oaj, osh)
+                    b - a, candidates_slice(cand, a, b), pos, radii, box, reach_factor,
+                    max_gap_factor, hi - run, o)
                 run += kept[q]
         else:  # pieces first to last, the list starting at lo
             for q in range(first[t], first[t + 1]):
@@ -246,9 +244,8 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
                 b = ends[q]
                 w = lo + run
                 kept[q] = active_pairs_kernel(
-                    pos, radii, cand_i[a:b], cand_j[a:b], b - a, lx, ly, lz, periodic_z,
-                    le_offset, le_dv, reach_factor, max_gap_factor, oi[w:], oj[w:],
-                    orr[w:], oe[w:], os_[w:], oai[w:], oaj[w:], osh[w:])
+                    b - a, candidates_slice(cand, a, b), pos, radii, box, reach_factor,
+                    max_gap_factor, pairs_tail(o, w))
                 run += kept[q]
         total[t] = run
     # list position of each thread's first pair (relative to the list start)
@@ -289,4 +286,4 @@ def active_pairs_parallel(nt, cand_offsets, pos, radii, cand_i, cand_j, n_cand, 
     while ic <= ncol:
         out_offsets[ic] = dest[nt]
         ic += 1
-    return start, dest[nt]
+    return start, dest[nt], out_offsets

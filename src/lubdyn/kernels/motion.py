@@ -11,7 +11,8 @@ Examples
 >>> import numpy as np
 >>> from lubdyn.kernels.motion import advance_positions_kernel
 >>> pos, vel = np.array([[9.9, 1.0, 1.0]]), np.array([[1.0, 0.0, 0.0]])
->>> float(advance_positions_kernel(pos, vel, 0.2, 10.0, 10.0, 10.0, True, 0.0, 0.0))
+>>> box = (10.0, 10.0, 10.0, True, 0.0, 0.0)   # a Box record (lubdyn.kernels.records)
+>>> float(advance_positions_kernel(pos, vel, 0.2, box))
 1.0
 >>> pos.round(6).tolist()      # wrapped through the x face
 [[0.1, 1.0, 1.0]]
@@ -26,10 +27,12 @@ from .schedule import piece
 
 
 @nb.njit(cache=True, inline="always")
-def _wrap(x, y, z, lx, ly, lz, periodic_z, le_offset, le_dv):
-    """A new position wrapped into the box, and the x-velocity change of a particle
-    crossing a Lees-Edwards boundary in z (shifted by the offset in x and by
-    ``le_dv`` in v_x). Scalars only, so that it compiles into the caller's loop."""
+def _wrap(x, y, z, box):
+    """A new position wrapped into the box (a ``Box`` record), and the x-velocity
+    change of a particle crossing a Lees-Edwards boundary in z (shifted by the offset
+    in x and by ``le_dv`` in v_x). Scalars only, so that it compiles into the caller's
+    loop."""
+    lx, ly, lz, periodic_z, le_offset, le_dv = box
     dvx = 0.0
     if periodic_z:
         if z >= lz:
@@ -54,18 +57,18 @@ def _wrap(x, y, z, lx, ly, lz, periodic_z, le_offset, le_dv):
 
 
 @nb.njit(cache=True)
-def advance_positions_kernel(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv):
-    """``x += dt v`` and wrap into the box; returns the largest squared speed (NaN
-    propagates). Crossing z with Lees-Edwards shifts x by the offset and v_x by
-    ``le_dv = gdot Lz``."""
+def advance_positions_kernel(pos, vel, dt, box):
+    """``x += dt v`` and wrap into the box (a ``Box`` record of
+    ``lubdyn.kernels.records``); returns the largest squared speed (NaN propagates).
+    Crossing z with Lees-Edwards shifts x by the offset and v_x by ``le_dv = gdot
+    Lz``."""
     vmax2 = 0.0
     for p in range(pos.shape[0]):
         v2 = vel[p, 0] * vel[p, 0] + vel[p, 1] * vel[p, 1] + vel[p, 2] * vel[p, 2]
         if not (v2 <= vmax2) and vmax2 == vmax2:  # a NaN speed sticks
             vmax2 = v2
         x, y, z, dvx = _wrap(pos[p, 0] + dt * vel[p, 0], pos[p, 1] + dt * vel[p, 1],
-                             pos[p, 2] + dt * vel[p, 2], lx, ly, lz, periodic_z, le_offset,
-                             le_dv)
+                             pos[p, 2] + dt * vel[p, 2], box)
         pos[p, 0] = x
         pos[p, 1] = y
         pos[p, 2] = z
@@ -74,8 +77,7 @@ def advance_positions_kernel(pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le
 
 
 @nb.njit(cache=True)
-def advance_positions_quadratic_kernel(pos, vel, force, inv_m, dt, lx, ly, lz, periodic_z,
-                                le_offset, le_dv):
+def advance_positions_quadratic_kernel(pos, vel, force, inv_m, dt, box):
     """``x += dt v + dt^2/(2m) F`` (Velocity-Verlet position update) and wrap."""
     vmax2 = 0.0
     for p in range(pos.shape[0]):
@@ -85,8 +87,7 @@ def advance_positions_quadratic_kernel(pos, vel, force, inv_m, dt, lx, ly, lz, p
         c = 0.5 * dt * dt * inv_m[p]
         x, y, z, dvx = _wrap(pos[p, 0] + dt * vel[p, 0] + c * force[p, 0],
                              pos[p, 1] + dt * vel[p, 1] + c * force[p, 1],
-                             pos[p, 2] + dt * vel[p, 2] + c * force[p, 2],
-                             lx, ly, lz, periodic_z, le_offset, le_dv)
+                             pos[p, 2] + dt * vel[p, 2] + c * force[p, 2], box)
         pos[p, 0] = x
         pos[p, 1] = y
         pos[p, 2] = z
@@ -125,20 +126,18 @@ def _max_nan(part):
 
 
 @nb.njit(parallel=True, cache=True)
-def advance_positions_parallel(nt, pos, vel, dt, lx, ly, lz, periodic_z, le_offset, le_dv):
+def advance_positions_parallel(nt, pos, vel, dt, box):
     """:func:`~lubdyn.kernels.motion.advance_positions_kernel` in equal pieces."""
     part = np.zeros(nt)
     n = pos.shape[0]
     for t in nb.prange(nt):
         a, b = piece(0, n, t, nt)
-        part[t] = advance_positions_kernel(pos[a:b], vel[a:b], dt, lx, ly, lz, periodic_z,
-                                           le_offset, le_dv)
+        part[t] = advance_positions_kernel(pos[a:b], vel[a:b], dt, box)
     return _max_nan(part)
 
 
 @nb.njit(parallel=True, cache=True)
-def advance_positions_quadratic_parallel(nt, pos, vel, force, inv_m, dt, lx, ly, lz,
-                                         periodic_z, le_offset, le_dv):
+def advance_positions_quadratic_parallel(nt, pos, vel, force, inv_m, dt, box):
     """:func:`~lubdyn.kernels.motion.advance_positions_quadratic_kernel` in
     equal pieces."""
     part = np.zeros(nt)
@@ -146,8 +145,7 @@ def advance_positions_quadratic_parallel(nt, pos, vel, force, inv_m, dt, lx, ly,
     for t in nb.prange(nt):
         a, b = piece(0, n, t, nt)
         part[t] = advance_positions_quadratic_kernel(pos[a:b], vel[a:b], force[a:b],
-                                                     inv_m[a:b], dt, lx, ly, lz, periodic_z,
-                                                     le_offset, le_dv)
+                                                     inv_m[a:b], dt, box)
     return _max_nan(part)
 
 

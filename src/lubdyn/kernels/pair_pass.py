@@ -46,8 +46,8 @@ so momentum stays conserved. It never acts in resolved runs (the
 
 One *pass* (:func:`pass_pairs_rot`, :func:`pass_pairs_trans`, :func:`pass_walls`)
 visits the pairs once in list order (Gauss-Seidel); the kernels take the pairs,
-their coefficients and the particles as the typed records of
-``lubdyn.kernels.records``; the ``*_parallel`` variants run
+their coefficients, the particles, the pass's scalars (and the schedule) as the
+typed records of ``lubdyn.kernels.records``; the ``*_parallel`` variants run
 the same pass in the slab-and-colour phases of :mod:`lubdyn.kernels.schedule`, bit
 for bit. Each serial kernel has a plain NumPy reference in
 :mod:`lubdyn.testing.reference` used by the tests.
@@ -62,15 +62,17 @@ from .schedule import schedule
 
 
 @nb.njit(cache=True)
-def pass_pairs_rot(n, pairs, coef, bodies, lookahead, h, limit, relax, accumulate, imp, store):
+def pass_pairs_rot(n, pairs, coef, bodies, params, imp, store):
     """One Gauss-Seidel pass over the first ``n`` pairs, in order, with rotation.
 
     ``pairs`` (``lubdyn.kernels.records.PairArrays``), ``coef``
     (``lubdyn.kernels.records.PairCoefficients``) and ``bodies``
     (``lubdyn.kernels.records.Bodies``) are the typed records of the pair
-    list, its coefficients and the particles; ``h`` is the sub-step [time],
-    ``lookahead`` the linearisation time of the central force [time], ``limit``
-    the gap limiter's rate [1/time] (0: off). ``shift[k]`` is the x-velocity of
+    list, its coefficients and the particles; ``params``
+    (``lubdyn.kernels.records.PassParams``) holds the pass's scalars: ``h`` the
+    sub-step [time], ``lookahead`` the linearisation time of the central force
+    [time], ``limit`` the gap limiter's rate [1/time] (0: off), ``relax`` and
+    ``accumulate`` (below). ``shift[k]`` is the x-velocity of
     j's Lees-Edwards image relative to j. Velocities ``vel`` and angular
     velocities ``omg`` are updated in place. With ``accumulate`` the impulse
     ``h F_i`` of each pair is added to ``imp[k]``.
@@ -89,6 +91,7 @@ def pass_pairs_rot(n, pairs, coef, bodies, lookahead, h, limit, relax, accumulat
     pi, pj, e, r, ai, aj, shift, gap = pairs
     sq, sh, pu, tw, f, kst = coef
     vel, omg, inv_m, inv_i = bodies
+    lookahead, h, limit, relax, accumulate = params
     for k in range(n):
         i = pi[k]
         j = pj[k]
@@ -223,14 +226,14 @@ def pass_pairs_rot(n, pairs, coef, bodies, lookahead, h, limit, relax, accumulat
 
 
 @nb.njit(cache=True)
-def pass_pairs_trans(n, pairs, coef, bodies, lookahead, h, limit, relax, accumulate, imp,
-                     store):
+def pass_pairs_trans(n, pairs, coef, bodies, params, imp, store):
     """One pass without rotation: squeeze and shear act on the relative velocity
     (records, ``relax``/``store`` as in :func:`pass_pairs_rot`, linear impulses
     only; the fields ``r, ai, aj``, ``pump, twist``, ``omg, inv_i`` are not read)."""
     pi, pj, e, _r, _ai, _aj, shift, gap = pairs
     sq, sh, _pu, _tw, f, kst = coef
     vel, _omg, inv_m, _inv_i = bodies
+    lookahead, h, limit, relax, accumulate = params
     for k in range(n):
         i = pi[k]
         j = pj[k]
@@ -280,12 +283,13 @@ def pass_pairs_trans(n, pairs, coef, bodies, lookahead, h, limit, relax, accumul
 
 
 @nb.njit(cache=True)
-def pass_walls(n, walls, coef, vel, inv_m, vwall, lookahead, h, limit, relax, accumulate,
-               wall_imp, store):
-    """One pass over particle-wall pairs (``walls``:
+def pass_walls(n, walls, coef, bodies, vwall, params, wall_imp, store):
+    """One pass over the first ``n`` particle-wall pairs (``walls``:
     ``lubdyn.kernels.records.WallArrays``, ``coef``:
-    ``lubdyn.kernels.records.WallCoefficients``); ``vwall[w]`` is the
-    velocity of wall w [length/time].
+    ``lubdyn.kernels.records.WallCoefficients``, ``bodies``:
+    ``lubdyn.kernels.records.Bodies``, only ``vel`` and ``inv_m`` read, ``params``:
+    ``lubdyn.kernels.records.PassParams``, as in :func:`pass_pairs_rot`);
+    ``vwall[w]`` is the velocity of wall w [length/time].
 
     The wall is not moved by the reaction (prescribed velocity); with
     ``accumulate`` the impulse on each wall (minus that on the particle) is summed
@@ -293,6 +297,8 @@ def pass_walls(n, walls, coef, vel, inv_m, vwall, lookahead, h, limit, relax, ac
     """
     wp, ww, wnz, gap = walls
     kn_arr, kt_arr, f, kst = coef
+    vel, _omg, inv_m, _inv_i = bodies
+    lookahead, h, limit, relax, accumulate = params
     for k in range(n):
         p = wp[k]
         w = ww[k]
@@ -339,45 +345,42 @@ def pass_walls(n, walls, coef, vel, inv_m, vwall, lookahead, h, limit, relax, ac
 
 
 @nb.njit(parallel=True, cache=True)
-def pass_pairs_rot_parallel(nt, offsets, ndom, min_block, pairs, coef, bodies, lookahead, h,
-                            limit, relax, accumulate, imp, store):
-    """:func:`pass_pairs_rot` over the active pairs (``offsets``: active block
-    offsets, the first ``ndom`` blocks slabs), in the phases of
+def pass_pairs_rot_parallel(nt, sched, pairs, coef, bodies, params, imp, store):
+    """:func:`pass_pairs_rot` over the active pairs (``sched``: a
+    ``lubdyn.kernels.records.Schedule`` record, the active block offsets, the
+    first ``n_domains`` blocks slabs), in the phases of
     :func:`~lubdyn.kernels.schedule.schedule`: bit for bit the serial pass."""
+    offsets, ndom, min_block = sched
     ranges, serial = schedule(offsets, ndom, min_block, nt)
     for q in range(ranges.shape[0]):
         if serial[q]:  # no parallel region for a short or serial block
             a = ranges[q, 0, 0]
             b = ranges[q, 0, 1]
             pass_pairs_rot(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
-                           bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
-                           store[a:b])
+                           bodies, params, imp[a:b], store[a:b])
             continue
         for t in nb.prange(nt):
             a = ranges[q, t, 0]
             b = ranges[q, t, 1]
             pass_pairs_rot(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
-                           bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
-                           store[a:b])
+                           bodies, params, imp[a:b], store[a:b])
 
 
 @nb.njit(parallel=True, cache=True)
-def pass_pairs_trans_parallel(nt, offsets, ndom, min_block, pairs, coef, bodies, lookahead, h,
-                              limit, relax, accumulate, imp, store):
+def pass_pairs_trans_parallel(nt, sched, pairs, coef, bodies, params, imp, store):
     """:func:`pass_pairs_trans` in the phases of
     :func:`~lubdyn.kernels.schedule.schedule`: bit for bit the serial pass."""
+    offsets, ndom, min_block = sched
     ranges, serial = schedule(offsets, ndom, min_block, nt)
     for q in range(ranges.shape[0]):
         if serial[q]:  # no parallel region for a short or serial block
             a = ranges[q, 0, 0]
             b = ranges[q, 0, 1]
             pass_pairs_trans(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
-                             bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
-                             store[a:b])
+                             bodies, params, imp[a:b], store[a:b])
             continue
         for t in nb.prange(nt):
             a = ranges[q, t, 0]
             b = ranges[q, t, 1]
             pass_pairs_trans(b - a, pairs_slice(pairs, a, b), coefficients_slice(coef, a, b),
-                             bodies, lookahead, h, limit, relax, accumulate, imp[a:b],
-                             store[a:b])
+                             bodies, params, imp[a:b], store[a:b])

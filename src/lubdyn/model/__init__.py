@@ -283,6 +283,19 @@ class ForceModel(GapQueries):
             it.add_body_force(state, out)
         return out
 
+    # -- the kernels' records ---------------------------------------------------
+    def pair_coefficients(self) -> tuple:
+        """The ``PairCoefficients`` record (:mod:`lubdyn.kernels.records`) of the last
+        :meth:`prepare`: ``(squeeze, shear, pump, twist, force, stiffness)``."""
+        res, frc = self.res, self.forces
+        return (res.squeeze, res.shear, res.pump, res.twist, frc.force, frc.stiffness)
+
+    def wall_coefficients(self) -> tuple:
+        """The ``WallCoefficients`` record of the last :meth:`prepare`: ``(normal,
+        tangential, force, stiffness)``."""
+        return (self.wres.normal, self.wres.tangential, self.wforces.force,
+                self.wforces.stiffness)
+
     # -- explicit evaluation ----------------------------------------------------
     def total_forces(self, state, vel, omg, store: bool):
         """Forces and torques at positions of the last :meth:`prepare` and the given
@@ -296,18 +309,17 @@ class ForceModel(GapQueries):
         g = self.geometry
         if self.has_pairs and g.n:
             pair_force = np.zeros((g.n, 3)) if store else np.zeros((1, 3))
+            # the records of lubdyn.kernels.records, as plain tuples
+            bodies = ((vel, omg, state.inv_m, state.inv_i) if rot else
+                      (vel, vel, state.inv_m, state.inv_m))                      # Bodies
+            out = (force, torque, pair_force)                                    # ForceSums
             if self.threads > 1 and g.block_offsets is not None:
                 explicit_pair_forces_parallel(
-                    self.threads, g.block_offsets, g.n_domains, self.parallel_min_block,
-                    g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, self.res.squeeze, self.res.shear,
-                    self.res.pump, self.res.twist, self.forces.force, vel,
-                    omg if rot else vel, rot, force, torque, store, pair_force)
+                    self.threads, (g.block_offsets, g.n_domains, self.parallel_min_block),
+                    g.record(), self.pair_coefficients(), bodies, rot, store, out)
             else:
-                explicit_pair_forces(g.n, g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift,
-                                     self.res.squeeze, self.res.shear, self.res.pump,
-                                     self.res.twist, self.forces.force, vel,
-                                     omg if rot else vel, rot, force, torque, store,
-                                     pair_force)
+                explicit_pair_forces(g.n, g.record(), self.pair_coefficients(), bodies, rot,
+                                     store, out)
         wall_force = None
         wall_ctl = getattr(self.boundary, "wall_control", None)
         if wall_ctl is not None:  # stress-controlled walls: balanced at these velocities
@@ -315,9 +327,8 @@ class ForceModel(GapQueries):
         if self.has_wall_pairs and self.walls.n:
             w = self.walls
             wall_force = np.zeros((2, 3))
-            explicit_wall_forces(w.n, w.p, w.wall, w.nz, self.wres.normal,
-                                 self.wres.tangential, self.wforces.force, vel, self.vwall,
-                                 force, True, wall_force)
+            explicit_wall_forces(w.n, w.record(), self.wall_coefficients(), vel, self.vwall,
+                                 True, (force, wall_force))
         kicks = self.pair_kicks(state)
         if kicks is not None:
             force += kicks[0]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..geometry import box_record
 from ..kernels.geometry import current_min_gap
 
 
@@ -44,9 +45,8 @@ class GapQueries:
         out_pair = (np.inf, (-1, -1))
         g = self.geometry
         if self.has_pairs and g.n:
-            lx, ly, lz = state.box.lengths
-            gap, k = current_min_gap(state.positions, state.radii, g.i, g.j, g.n, lx, ly, lz,
-                                     state.box.periodic_z, state.le_offset)
+            gap, k = current_min_gap(g.n, (g.i, g.j), state.positions, state.radii,
+                                     box_record(state))
             if k >= 0:
                 out_pair = (float(gap), (int(g.i[k]), int(g.j[k])))
         out_wall = self._min_wall_gap_all(state) if self.has_walls else (np.inf, -1)

@@ -41,7 +41,7 @@ def run_pair_laws(executor, g, state, resistances, forces, res: PairResistances,
     """Let the ``resistances`` and ``forces`` laws (lists of ``(law, PairKernel or
     None)``) add into ``res`` and ``frc`` over the pieces of ``executor``
     (:class:`~lubdyn.kernels.schedule.PieceExecutor`) of the active pairs ``g``."""
-    pairs = (g.i, g.j, g.e, g.r, g.ai, g.aj, g.shift, g.s)
+    pairs = g.record()  # the PairArrays record (lubdyn.kernels.records)
     vel = state.velocities
     omg = state.omegas if state.omegas is not None else vel
     out_r = (res.squeeze, res.shear, res.pump, res.twist)
