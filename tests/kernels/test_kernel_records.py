@@ -41,7 +41,7 @@ RECORD_CLASSES = (PairArrays, PairCoefficients, Bodies, WallArrays, WallCoeffici
                   Candidates, Schedule, records.PassParams, ForceSums, WallForceSums)
 
 # the kernels whose arguments this module's records group (before: 10 to 32 each)
-GROUPED = ("active_pairs_parallel", "active_pairs_tail_kernel", "_store_if_active",
+GROUPED = ("active_pairs_parallel", "active_pairs_tail_kernel", "_active_pairs",
            "active_pairs_kernel", "current_min_gap", "wall_contacts_kernel",
            "explicit_pair_forces_parallel", "explicit_pair_forces", "explicit_wall_forces",
            "max_stiffness", "max_stiffness_parallel", "max_wall_stiffness",

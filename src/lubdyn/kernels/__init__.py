@@ -21,6 +21,15 @@ a step and holds every serial kernel with its parallel variant beside it:
     position updates with periodic wrapping, velocity kicks.
 ``lubdyn.kernels.neighbours``
     displacement check, list order (slabs and edge colours).
+:mod:`~lubdyn.kernels.records`
+    the typed records the kernels take (pairs, coefficients, bodies, walls, box,
+    candidates, schedule, pass scalars, force sums): the one definition of their
+    fields, order and units.
+
+Kernels take records: a kernel's arguments are its count (``nt`` first for a
+parallel kernel), its records (called as plain tuples, the fast path of numba's
+dispatch) and the few scalars and outputs that belong to none; no kernel takes
+more than about ten.
 
 Every parallel kernel returns bit for bit what its serial kernel returns, for any
 number of threads (see :mod:`~lubdyn.kernels.schedule`). All arrays are float64

@@ -6,7 +6,10 @@ vector ``e = (r_i - r_j)/r`` (minimum image, Lees-Edwards aware), surface gap
 ``s = r - a_i - a_j`` [length], radii and the x-velocity ``shift`` [length/time]
 of j's Lees-Edwards image relative to j. :func:`active_pairs_parallel` is
 :func:`active_pairs_kernel` on ``nt`` candidate ranges at once, with the same list.
-The Python class over these kernels is :class:`lubdyn.geometry.PairGeometry`.
+The kernels take the records of :mod:`lubdyn.kernels.records` (the candidates as a
+``Candidates`` record, the box as a ``Box``, and write a ``PairArrays`` or
+``WallArrays`` record); the Python class over them is
+:class:`lubdyn.geometry.PairGeometry`, which builds those records.
 
 Examples
 --------
@@ -48,40 +51,52 @@ def minimum_image(dx, dy, dz, lx, ly, lz, periodic_z, le_offset):
 
 
 @nb.njit(cache=True, inline="always")
-def _store_if_active(k, w, cand, pos, radii, box, reach_factor, max_gap_factor, out):
-    """Test candidate ``k`` (``cand``: a ``Candidates`` record); if it is active,
-    write it at slot ``w`` of ``out`` (a ``PairArrays`` record) and return True (the
-    one place where a pair's geometry is computed)."""
+def _active_pairs(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, end,
+                  backwards):
+    """The one loop that computes a pair's geometry: test the first ``n_cand``
+    candidates (``cand``: a ``Candidates`` record) and write the active ones to
+    ``out`` (a ``PairArrays`` record) in candidate order, from slot 0 on, or, with
+    ``backwards``, visiting the candidates last to first so that they end at slot
+    ``end``; returns their count.
+
+    The records are unpacked once, before the loop: taking an array out of a
+    record inside the loop (a helper called per candidate) made it four times
+    slower."""
     cand_i, cand_j = cand
     lx, ly, lz, periodic_z, le_offset, le_dv = box
     out_i, out_j, out_e, out_r, out_ai, out_aj, out_shift, out_s = out
-    i = cand_i[k]
-    j = cand_j[k]
-    dz0 = pos[i, 2] - pos[j, 2]
-    dx, dy, dz = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
-                               dz0, lx, ly, lz, periodic_z, le_offset)
-    r2 = dx * dx + dy * dy + dz * dz
-    ai = radii[i]
-    aj = radii[j]
-    rc = 0.5 * reach_factor * (ai + aj)
-    if r2 >= rc * rc:
-        return False
-    r = np.sqrt(r2)
-    s = r - ai - aj
-    if s * (ai + aj) > max_gap_factor * 2.0 * ai * aj:
-        return False
-    out_i[w] = i
-    out_j[w] = j
-    out_r[w] = r
-    inv = 1.0 / r
-    out_e[w, 0] = dx * inv
-    out_e[w, 1] = dy * inv
-    out_e[w, 2] = dz * inv
-    out_s[w] = s
-    out_ai[w] = ai
-    out_aj[w] = aj
-    out_shift[w] = np.floor(dz0 / lz + 0.5) * le_dv if periodic_z else 0.0
-    return True
+    n = 0
+    for q in range(n_cand):
+        k = n_cand - 1 - q if backwards else q
+        i = cand_i[k]
+        j = cand_j[k]
+        dz0 = pos[i, 2] - pos[j, 2]
+        dx, dy, dz = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                                   dz0, lx, ly, lz, periodic_z, le_offset)
+        r2 = dx * dx + dy * dy + dz * dz
+        ai = radii[i]
+        aj = radii[j]
+        rc = 0.5 * reach_factor * (ai + aj)
+        if r2 >= rc * rc:
+            continue
+        r = np.sqrt(r2)
+        s = r - ai - aj
+        if s * (ai + aj) > max_gap_factor * 2.0 * ai * aj:
+            continue
+        w = end - 1 - n if backwards else n
+        out_i[w] = i
+        out_j[w] = j
+        out_r[w] = r
+        inv = 1.0 / r
+        out_e[w, 0] = dx * inv
+        out_e[w, 1] = dy * inv
+        out_e[w, 2] = dz * inv
+        out_s[w] = s
+        out_ai[w] = ai
+        out_aj[w] = aj
+        out_shift[w] = np.floor(dz0 / lz + 0.5) * le_dv if periodic_z else 0.0
+        n += 1
+    return n
 
 
 @nb.njit(cache=True)
@@ -94,11 +109,8 @@ def active_pairs_kernel(n_cand, cand, pos, radii, box, reach_factor, max_gap_fac
 
     ``out.shift`` receives the x-velocity of j's image relative to j (Lees-Edwards:
     ``k_z le_dv`` for a pair across the z boundary, else 0)."""
-    n = 0
-    for k in range(n_cand):
-        if _store_if_active(k, n, cand, pos, radii, box, reach_factor, max_gap_factor, out):
-            n += 1
-    return n
+    return _active_pairs(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, 0,
+                         False)
 
 
 @nb.njit(cache=True)
@@ -107,12 +119,8 @@ def active_pairs_tail_kernel(n_cand, cand, pos, radii, box, reach_factor, max_ga
     """As :func:`active_pairs_kernel`, but the active pairs end at output slot
     ``end`` (they fill ``[end - count, end)``, still in candidate order); return
     the count. The candidates are visited last to first."""
-    n = 0
-    for k in range(n_cand - 1, -1, -1):
-        if _store_if_active(k, end - 1 - n, cand, pos, radii, box, reach_factor,
-                            max_gap_factor, out):
-            n += 1
-    return n
+    return _active_pairs(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, end,
+                         True)
 
 
 @nb.njit(cache=True)
