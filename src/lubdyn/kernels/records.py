@@ -9,7 +9,10 @@ plain tuple in that order (``as_record(PairArrays(...))``, or the tuple written
 out, as the semi-implicit step does every pass): numba types a plain tuple on
 its fast path, as fast as positional arguments, a named tuple about three times
 slower per call, which a pass repeated 30 times per step would feel. Inside the
-kernels a record is unpacked by position, so both work. The fields, all in
+kernels a record is unpacked by position, so both work, and once, before the loop
+over the pairs: arrays taken out of a record inside that loop (in a helper called
+per pair) cost reference counting on every item, which made the active-pair pass
+2.6 times slower. The fields, all in
 reduced units (indices int64, everything else float64 unless said):
 
 :class:`PairArrays`
