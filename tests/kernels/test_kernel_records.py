@@ -333,3 +333,22 @@ def test_the_old_positional_forms_are_the_record_kernels():
     c2 = gap_limit.project_gap_limits(n, pairs, (v2, v2, inv_m, inv_m), 30.0, 1e-2, True, i2, b2)
     assert c1 == c2 > 0
     assert np.array_equal(v1, v2) and np.array_equal(i1, i2) and np.array_equal(b1, b2)
+
+
+def test_the_parallel_geometry_pass_refuses_offsets_of_another_list():
+    """The parallel pass reads the candidate count from the block offsets: offsets
+    that end elsewhere are an error, not a shorter list."""
+    sim = build_simulation(load_scene(example_scene("walls", n=60, steps=1)))
+    sim.setup()
+    st, nb_ = sim.state, sim.model.neighbours
+    nb_.update(st)
+    g = PairGeometry(threads=2)
+    offsets = np.array([0, nb_.n_pairs - 1], np.int64)
+    with pytest.raises(ValueError, match="candidate block offsets"):
+        g.update(st, nb_.pairs_i, nb_.pairs_j, nb_.n_pairs, 3.0, 1.0, 0.0, offsets)
+    offsets[-1] = nb_.n_pairs
+    g.update(st, nb_.pairs_i, nb_.pairs_j, nb_.n_pairs, 3.0, 1.0, 0.0, offsets)
+    serial = PairGeometry()
+    serial.update(st, nb_.pairs_i, nb_.pairs_j, nb_.n_pairs, 3.0, 1.0, 0.0)
+    assert g.n == serial.n > 0
+    assert all(np.array_equal(a, b) for a, b in zip(g.record(), serial.record(), strict=True))
