@@ -211,12 +211,12 @@ def read_rows(path: Path) -> list:
         return list(csv.DictReader(fh))
 
 
-def append_row(path: Path, row: dict) -> None:
-    """Append one row to cases.csv (header on the first)."""
+def append_row(path: Path, row: dict, fields=ROW_FIELDS) -> None:
+    """Append one row to cases.csv (header ``fields`` on the first)."""
     path = Path(path)
     new = not path.exists()
     with open(path, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=ROW_FIELDS)
+        w = csv.DictWriter(fh, fieldnames=fields)
         if new:
             w.writeheader()
-        w.writerow({k: row.get(k, "") for k in ROW_FIELDS})
+        w.writerow({k: row.get(k, "") for k in fields})
