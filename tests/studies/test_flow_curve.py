@@ -20,6 +20,7 @@ from lubdyn.studies.flow_curve_report import (
     markdown_tables,
     summarise,
     write_report,
+    wyart_cates,
 )
 from lubdyn.studies.friction_jamming import FV, GDOT, case_scene, read_rows
 
@@ -70,6 +71,11 @@ def test_slopes_and_classification():
     rows = _rows(0.56, gs[:3] + [0.15, 1.0, inf], [20, 20, 250, 100, 150, 150])
     s = summarise(curves(rows)[0.56])
     assert s["kind"] == "discontinuous (S-shaped)" and s["stress_falls"]
+    # Wyart-Cates reading: the limits at f = 0 and 1, E^(-1/2) linear in f between
+    assert wyart_cates(20.0, 40.0, 0.0) == pytest.approx(20.0)
+    assert wyart_cates(20.0, 40.0, 1.0) == pytest.approx(40.0)
+    mid = wyart_cates(20.0, 40.0, 0.5) ** -0.5
+    assert mid == pytest.approx(0.5 * (20.0 ** -0.5 + 40.0 ** -0.5))
     # flat: no thickening
     s = summarise(curves(_rows(0.5, gs, [20.0] * 5))[0.5])
     assert s["kind"] == "no thickening" and s["ratio"] == 1.0

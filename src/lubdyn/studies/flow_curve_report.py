@@ -16,7 +16,12 @@ From a ``cases.csv`` of :mod:`lubdyn.studies.flow_curve`, per volume fraction:
   while the stress grows with the rate (thickening is continuous at the
   resolution of the rates: a jump between two rates shows as ``s`` close to 1,
   not above it), ``s >= 1`` (or a stress that falls while the rate grows) is the
-  middle branch of an S-shaped, discontinuous flow curve.
+  middle branch of an S-shaped, discontinuous flow curve;
+* the Wyart-Cates reading of each point (:func:`wyart_cates`): the viscosity that
+  the measured frictional fraction ``f`` gives when the jamming point moves from
+  the frictionless to the frictional one as ``1/phi_J(f) = (1 - f)/phi_J^0 +
+  f/phi_J^mu`` with one prefactor, i.e. ``(1 + eta_r)^(-1/2)`` linear in ``f``
+  between the two limits of the same phi (no parameter beyond the limits).
 
 ::
 
@@ -40,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["local_slope", "curves", "summarise", "write_report", "markdown_tables", "main"]
+__all__ = ["local_slope", "wyart_cates", "curves", "summarise", "write_report", "markdown_tables", "main"]
 
 
 def _f(x) -> float:
@@ -55,6 +60,18 @@ def local_slope(g1: float, e1: float, g2: float, e2: float) -> float:
     viscosities ``E = 1 + eta_r`` (``sigma* = E gdot*``)."""
     lead = math.log(e2 / e1)
     return lead / (math.log(g2 / g1) + lead)
+
+
+def wyart_cates(e0: float, einf: float, f: float) -> float:
+    """``1 + eta_r`` at frictional fraction ``f`` from the frictionless (``e0``)
+    and constant-friction (``einf``) values of the same phi: ``E^(-1/2) = (1 - f)
+    e0^(-1/2) + f einf^(-1/2)`` (the divergence ``A (1 - phi/phi_J)^(-2)`` with one
+    ``A`` and ``1/phi_J`` interpolated linearly in ``f``).
+
+    >>> wyart_cates(16.0, 64.0, 0.5) == (0.5 / 4 + 0.5 / 8) ** -2
+    True
+    """
+    return ((1.0 - f) * e0 ** -0.5 + f * einf ** -0.5) ** -2.0
 
 
 def curves(rows) -> dict:
@@ -187,11 +204,13 @@ def markdown_tables(folder) -> str:
     folder = Path(folder)
     cv = curves(read_rows(folder / "cases.csv"))
     lines = ["| phi | gdot* | F_CL/F_v | N | strain | steady | 1 + eta_r | sigma* | "
-             "eta_r_contact | z_contact | frictional | z_sliding | "
+             "eta_r_contact | z_contact | frictional | z_sliding | Wyart-Cates | "
              "max F_n/(k_n delta_c a_e) | min gap [a] | CPU s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for phi, pts in cv.items():
+        s = summarise(pts)
         for p in pts:
+            wc = wyart_cates(s["E_frictionless"], s["E_friction"], p["f"])
             r = p["row"]
             state = "yes" if p["steady"] else "no"
             if p["status"] != "completed":
@@ -201,7 +220,7 @@ def markdown_tables(folder) -> str:
                 f"| {phi:.2f} | {p['g']:g} | {fcl:.3g} | {r['N']} | {_f(r['strain']):.2g} "
                 f"| {state} | {p['E']:.3g} ± {p['err']:.2g} | {p['sigma']:.3g} | "
                 f"{_f(r['eta_r_contact']):.3g} | {_f(r['z_contact']):.2f} | {p['f']:.2f} | "
-                f"{_f(r.get('z_sliding')):.2f} | {_f(r['contact_load_max']):.2g} | "
+                f"{_f(r.get('z_sliding')):.2f} | {wc:.3g} | {_f(r['contact_load_max']):.2g} | "
                 f"{_f(r['min_gap']):.1e} | {_f(r['cpu_s']):.0f} |")
     lines += ["", "| phi | 1 + eta_r frictionless | constant friction | ratio | sigma*_half "
               "| steepest d ln eta / d ln sigma | stress falls with rate | flow curve | "
