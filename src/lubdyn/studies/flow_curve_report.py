@@ -45,7 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["local_slope", "wyart_cates", "curves", "summarise", "write_report", "markdown_tables", "main"]
+__all__ = ["local_slope", "wyart_cates", "curves", "summarise", "write_report",
+           "markdown_tables", "main"]
 
 
 def _f(x) -> float:
