@@ -13,7 +13,7 @@ import math
 
 import pytest
 
-from lubdyn.studies.flow_curve import FlowCase, flow_cases, run_study
+from lubdyn.studies.flow_curve import FlowCase, flow_cases, rebuild_table, run_study
 from lubdyn.studies.flow_curve_report import (
     curves,
     local_slope,
@@ -118,8 +118,15 @@ def test_smoke_critical_load_limits(tmp_path):
     assert 0.0 < float(rows[0.1]["z_friction"]) <= float(rows[0.1]["z_contact"])
     e = 1.0 + float(rows[0.1]["eta_r_last_half"])
     assert float(rows[0.1]["sigma_star"]) == pytest.approx(0.1 * e)
+    # too short for lubdyn's steady test, which says how much longer to run
+    assert all(r["steady"] == "False" and float(r["more_strain"]) > 0 for r in rows.values())
     again = run_study(cases, tmp_path / "runs", table, scheduler="inline", progress=False)
     assert len(read_rows(table)) == 3 and again.keys() == recs.keys()
+    # the table rebuilt from the run folders has the same rows
+    rebuilt = rebuild_table(cases, tmp_path / "runs", tmp_path / "again.csv")
+    assert [r["eta_r_last_half"] for r in read_rows(tmp_path / "again.csv")] == \
+        [r["eta_r_last_half"] for r in read_rows(table)]
+    assert len(rebuilt) == 3
 
 
 @pytest.mark.slow

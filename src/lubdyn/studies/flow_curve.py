@@ -32,7 +32,7 @@ rate that is not monotonic); continuous thickening as ``0 < d ln eta / d ln sigm
 
     python -m lubdyn.studies.flow_curve --runs RUN_DIR \\
         --table docs/studies/flow_curves/cases.csv --phis 0.50 --strain 2 \\
-        [--rates 0 0.02 0.05 0.1 0.3 1 inf] [--box 10.7] [--seed 1] [--inline]
+        [--rates 0 0.02 0.05 0.1 0.3 1 inf] [--box 10.7] [--seed 1] [--inline] [--rebuild]
     python -m lubdyn.studies.flow_curve_report docs/studies/flow_curves
 
 Every case is one :class:`~lubdyn.batch.BatchTask`; its row is appended to the
@@ -54,6 +54,7 @@ Examples
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,14 +63,14 @@ from ..batch import BatchTask, run_batch, scene_key
 from .friction_jamming import FV, append_row, case_scene, collect_row, read_rows
 
 __all__ = ["FlowCase", "FLOW_FIELDS", "flow_cases", "run_flow_case", "collect_flow_row",
-           "build_tasks", "run_study", "main"]
+           "build_tasks", "run_study", "rebuild_table", "main"]
 
 #: columns of a flow-curve row (cases.csv)
 FLOW_FIELDS = ("case", "phi", "gdot_star", "mu", "f_cl_over_fv", "box", "seed", "N",
                "kn_over_fv", "dt", "strain", "status", "steady", "eta_r", "eta_r_err",
                "eta_r_last_half", "eta_r_last_half_err", "sigma_star", "sigma_star_err",
                "eta_r_contact", "z_contact", "z_friction", "z_sliding",
-               "contact_load_max", "min_gap", "cpu_s", "scene_key", "error")
+               "contact_load_max", "min_gap", "cpu_s", "more_strain", "scene_key", "error")
 
 
 @dataclass(frozen=True)
@@ -139,13 +140,18 @@ def collect_flow_row(case: FlowCase, out, error: str = "") -> dict:
     """The row of a case from its run folder: the jamming study's row
     (:func:`~lubdyn.studies.friction_jamming.collect_row`: steady mean when
     lubdyn's steady test finds one, else the last-half mean) plus the rate, the
-    critical load, ``z_sliding`` and ``sigma* = (1 + eta_r) gdot*`` of the value
+    critical load, ``z_sliding``, the strain lubdyn's steady test still asks for
+    (``more_strain``; empty when steady) and ``sigma* = (1 + eta_r) gdot*`` of the value
     used (steady mean if detected, else last half)."""
     import pandas as pd
 
     row = collect_row(case, out, error)
     row = {k: row.get(k, "") for k in FLOW_FIELDS}
     row.update(gdot_star=case.gdot_star, mu=case.mu, f_cl_over_fv=case.f_cl / FV)
+    summ = Path(out) / "summary.json"
+    if summ.exists():
+        more = (json.loads(summ.read_text()).get("steady") or {}).get("more_strain")
+        row["more_strain"] = "" if more is None else float(more)
     obs = Path(out) / "observables.csv"
     if obs.exists():
         df = pd.read_csv(obs)
@@ -184,6 +190,17 @@ def run_study(cases, runs_dir, table, scheduler=None, workers: int = 1,
                                         else str(r.get("status")), r.get("error") or None))
 
 
+def rebuild_table(cases, runs_dir, table) -> list:
+    """Write ``table`` anew from the run folders of ``cases`` that exist (e.g. after
+    the row format changed); returns the rows."""
+    rows = [collect_flow_row(c, Path(runs_dir) / c.name) for c in cases
+            if (Path(runs_dir) / c.name / "summary.json").exists()]
+    Path(table).unlink(missing_ok=True)
+    for r in rows:
+        append_row(Path(table), r, FLOW_FIELDS)
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m lubdyn.studies.flow_curve",
                                  description=__doc__.splitlines()[0])
@@ -200,8 +217,14 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--inline", action="store_true", help="run in this process")
     ap.add_argument("--force", action="store_true")
+    ap.add_argument("--rebuild", action="store_true",
+                    help="only rewrite the table from the existing run folders")
     a = ap.parse_args(argv)
     cases = flow_cases(a.phis, a.rates, a.box, a.seed, a.strain, a.kn)
+    if a.rebuild:
+        rows = rebuild_table(cases, a.runs, a.table)
+        print(f"{len(rows)} rows written to {a.table}")
+        return 0
     run_study(cases, a.runs, a.table, scheduler="inline" if a.inline else None,
               workers=a.workers, force=a.force)
     return 0
