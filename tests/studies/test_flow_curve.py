@@ -47,7 +47,7 @@ def test_flow_case_scenes():
 
 def _rows(phi, gs, es, fs=None):
     fs = fs or [0.5] * len(gs)
-    return [{"case": f"{phi}_{g}", "phi": phi, "gdot_star": g, "status": "completed",
+    return [{"case": f"{phi}_{g}", "phi": phi, "seed": 1, "gdot_star": g, "status": "completed",
              "steady": False, "eta_r": "", "eta_r_last_half": e - 1.0,
              "eta_r_last_half_err": 0.01, "z_contact": 2.0, "z_friction": 2.0 * f}
             for g, e, f in zip(gs, es, fs, strict=True)]
@@ -62,14 +62,14 @@ def test_slopes_and_classification():
     # continuous: E rises from 20 to 40 log-linearly in the rate
     gs = [0.0, 0.01, 0.1, 1.0, inf]
     rows = _rows(0.5, gs, [20.0, 20.0, 20.0 * 2 ** 0.5, 40.0, 40.0])
-    s = summarise(curves(rows)[0.5])
+    s = summarise(curves(rows)[(0.5, 1)])
     assert s["kind"] == "continuous" and not s["stress_falls"]
     assert s["ratio"] == pytest.approx(2.0) and s["slope_max"] < 1.0
     # half way (E = 20 sqrt 2) is reached at the middle rate
     assert s["sigma_half"] == pytest.approx(0.1 * 20.0 * 2 ** 0.5)
     # S-shaped: the run at gdot* = 0.15 has a lower stress than the one at 0.1
     rows = _rows(0.56, gs[:3] + [0.15, 1.0, inf], [20, 20, 250, 100, 150, 150])
-    s = summarise(curves(rows)[0.56])
+    s = summarise(curves(rows)[(0.56, 1)])
     assert s["kind"] == "discontinuous (S-shaped)" and s["stress_falls"]
     # Wyart-Cates reading: the limits at f = 0 and 1, E^(-1/2) linear in f between
     assert wyart_cates(20.0, 40.0, 0.0) == pytest.approx(20.0)
@@ -77,7 +77,7 @@ def test_slopes_and_classification():
     mid = wyart_cates(20.0, 40.0, 0.5) ** -0.5
     assert mid == pytest.approx(0.5 * (20.0 ** -0.5 + 40.0 ** -0.5))
     # flat: no thickening
-    s = summarise(curves(_rows(0.5, gs, [20.0] * 5))[0.5])
+    s = summarise(curves(_rows(0.5, gs, [20.0] * 5))[(0.5, 1)])
     assert s["kind"] == "no thickening" and s["ratio"] == 1.0
 
 
@@ -90,12 +90,12 @@ def test_report_writes_tables_and_figure(tmp_path):
         for r in _rows(phi, gs, es, [0.0, 0.2, 0.6, 0.9, 1.0]):
             append_row(tmp_path / "cases.csv", r, FLOW_FIELDS)
     summ = write_report(tmp_path)
-    assert set(summ) == {0.50, 0.56}
-    assert summ[0.56]["ratio"] == pytest.approx(75 / 45)
+    assert set(summ) == {(0.50, 1), (0.56, 1)}
+    assert summ[(0.56, 1)]["ratio"] == pytest.approx(75 / 45)
     assert (tmp_path / "flow_curves.png").stat().st_size > 0
     assert len(read_rows(tmp_path / "curves.csv")) == 10
     text = markdown_tables(tmp_path)
-    assert text.count("\n| 0.50 |") == 6 and "continuous" in text
+    assert text.count("\n| 0.50 | 1 |") == 6 and "continuous" in text
 
 
 def test_smoke_critical_load_limits(tmp_path):
@@ -138,7 +138,7 @@ def test_flow_curve_thickens_at_phi_050(tmp_path):
     cases = flow_cases([0.50], [0.0, 0.03, 0.3, math.inf], box=10.7, strain=2.0)
     run_study(cases, tmp_path / "runs", tmp_path / "cases.csv", scheduler="inline",
               progress=False)
-    pts = curves(read_rows(tmp_path / "cases.csv"))[0.50]
+    pts = curves(read_rows(tmp_path / "cases.csv"))[(0.50, 1)]
     assert all(p["status"] == "completed" for p in pts)
     f = [p["f"] for p in pts]
     assert f[0] == 0.0 and f[-1] == pytest.approx(1.0) and f[1] <= f[2] <= f[3]

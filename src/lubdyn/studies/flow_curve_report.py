@@ -1,6 +1,7 @@
 """Tables and the figure of the critical-load flow curves (docs/friction.md).
 
-From a ``cases.csv`` of :mod:`lubdyn.studies.flow_curve`, per volume fraction:
+From a ``cases.csv`` of :mod:`lubdyn.studies.flow_curve`, per volume fraction and
+packing (seed):
 
 * the points ``(sigma*, 1 + eta_r)`` with ``sigma* = (1 + eta_r) gdot*`` and the
   fraction of frictional contacts ``f = z_friction / z_contact``; the value of a
@@ -27,7 +28,7 @@ From a ``cases.csv`` of :mod:`lubdyn.studies.flow_curve`, per volume fraction:
 
     python -m lubdyn.studies.flow_curve_report DIR     # DIR holds cases.csv
 
-writes ``DIR/curves.csv`` (the points), ``DIR/summary.csv`` (per phi),
+writes ``DIR/curves.csv`` (the points), ``DIR/summary.csv`` (per phi and seed),
 ``DIR/tables.md`` and ``DIR/flow_curves.png``.
 
 Examples
@@ -76,7 +77,7 @@ def wyart_cates(e0: float, einf: float, f: float) -> float:
 
 
 def curves(rows) -> dict:
-    """``{phi: [point, ...]}`` sorted by rate; a point is a dict with ``g``
+    """``{(phi, seed): [point, ...]}`` sorted by rate; a point is a dict with ``g``
     (gdot*), ``E`` (1 + eta_r), ``err``, ``sigma``, ``f`` (frictional fraction),
     ``steady``, ``case``, ``status``. Runs that did not complete are kept with
     ``E = nan`` (so that the table shows them)."""
@@ -89,11 +90,12 @@ def curves(rows) -> dict:
             eta = err = math.nan
         g = _f(r["gdot_star"])
         zc, zf = _f(r.get("z_contact")), _f(r.get("z_friction"))
-        out.setdefault(_f(r["phi"]), []).append({
+        seed = int(_f(r.get("seed"))) if math.isfinite(_f(r.get("seed"))) else 1
+        out.setdefault((_f(r["phi"]), seed), []).append({
             "g": g, "E": 1.0 + eta, "err": err, "sigma": (1.0 + eta) * g if math.isfinite(g)
             else math.inf, "f": zf / zc if zc > 0 else math.nan, "steady": steady,
             "case": r["case"], "status": r.get("status", ""), "row": r})
-    return {phi: sorted(p, key=lambda q: q["g"]) for phi, p in sorted(out.items())}
+    return {k: sorted(p, key=lambda q: q["g"]) for k, p in sorted(out.items())}
 
 
 def summarise(points: list) -> dict:
@@ -131,26 +133,27 @@ def summarise(points: list) -> dict:
 
 
 def write_report(folder, plot: bool = True) -> dict:
-    """Write curves.csv, summary.csv and the figure; returns ``{phi: summary}``."""
+    """Write curves.csv, summary.csv and the figure; returns ``{(phi, seed):
+    summary}``."""
     from .friction_jamming import read_rows
 
     folder = Path(folder)
     cv = curves(read_rows(folder / "cases.csv"))
-    summ = {phi: summarise(p) for phi, p in cv.items()}
+    summ = {k: summarise(p) for k, p in cv.items()}
     with open(folder / "curves.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["phi", "gdot_star", "sigma_star", "one_plus_eta_r", "err",
+        w.writerow(["phi", "seed", "gdot_star", "sigma_star", "one_plus_eta_r", "err",
                     "frictional_fraction", "steady", "case"])
-        for phi, pts in cv.items():
+        for (phi, seed), pts in cv.items():
             for p in pts:
-                w.writerow([phi, p["g"], f"{p['sigma']:.4g}", f"{p['E']:.4g}",
+                w.writerow([phi, seed, p["g"], f"{p['sigma']:.4g}", f"{p['E']:.4g}",
                             f"{p['err']:.2g}", f"{p['f']:.3f}", p["steady"], p["case"]])
     with open(folder / "summary.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         keys = list(next(iter(summ.values())).keys()) if summ else []
-        w.writerow(["phi"] + keys)
-        for phi, s in summ.items():
-            w.writerow([phi] + [f"{v:.4g}" if isinstance(v, float) else v
+        w.writerow(["phi", "seed"] + keys)
+        for (phi, seed), s in summ.items():
+            w.writerow([phi, seed] + [f"{v:.4g}" if isinstance(v, float) else v
                                 for v in s.values()])
     if plot and cv:
         _plot(folder, cv, summ)
@@ -165,14 +168,17 @@ def _plot(folder: Path, cv: dict, summ: dict) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(12.0, 3.9))
     colours = ["tab:blue", "tab:green", "tab:orange", "tab:red", "tab:purple"]
-    for i, (phi, pts) in enumerate(cv.items()):
-        c = colours[i % len(colours)]
+    phis = sorted({k[0] for k in cv})
+    for (phi, seed), pts in cv.items():
+        c = colours[phis.index(phi) % len(colours)]
+        lw = 1.0 if seed == 1 else 0.6
         fin = [p for p in pts if 0.0 < p["g"] < math.inf and math.isfinite(p["E"])]
-        s = summ[phi]
+        s = summ[(phi, seed)]
         for k, (x, y) in enumerate((("sigma", "E"), ("sigma", "g"), ("sigma", "f"))):
             ax = axes[k]
-            ax.plot([p[x] for p in fin], [p[y] for p in fin], color=c, lw=1,
-                    label=f"phi = {phi:.2f}" if k == 0 else None)
+            ax.plot([p[x] for p in fin], [p[y] for p in fin], color=c, lw=lw,
+                    ls="-" if seed == 1 else "--",
+                    label=f"phi = {phi:.2f}, seed {seed}" if k == 0 else None)
             for p in fin:
                 ax.plot(p[x], p[y], color=c, marker="o" if p["steady"] else "s",
                         mfc=c if p["steady"] else "none", ls="none")
@@ -180,7 +186,7 @@ def _plot(folder: Path, cv: dict, summ: dict) -> None:
                          yerr=[p["err"] for p in fin], color=c, ls="none")
         for val, ls in ((s["E_frictionless"], ":"), (s["E_friction"], "--")):
             if math.isfinite(val):
-                axes[0].axhline(val, color=c, ls=ls, lw=1)
+                axes[0].axhline(val, color=c, ls=ls, lw=lw)
     axes[0].set_ylabel("1 + eta_r")
     axes[0].set_title("dotted: frictionless, dashed: constant friction", fontsize=8)
     axes[1].set_ylabel("gdot* = F_v / F_CL")
@@ -204,11 +210,11 @@ def markdown_tables(folder) -> str:
 
     folder = Path(folder)
     cv = curves(read_rows(folder / "cases.csv"))
-    lines = ["| phi | gdot* | F_CL/F_v | N | strain | steady | 1 + eta_r | sigma* | "
+    lines = ["| phi | seed | gdot* | F_CL/F_v | N | strain | steady | 1 + eta_r | sigma* | "
              "eta_r_contact | z_contact | frictional | z_sliding | Wyart-Cates | "
              "max F_n/(k_n delta_c a_e) | min gap [a] | CPU s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for phi, pts in cv.items():
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (phi, seed), pts in cv.items():
         s = summarise(pts)
         for p in pts:
             wc = wyart_cates(s["E_frictionless"], s["E_friction"], p["f"])
@@ -218,17 +224,17 @@ def markdown_tables(folder) -> str:
                 state = f"{p['status']}: {r.get('error', '')}"
             fcl = _f(r.get("f_cl_over_fv"))
             lines.append(
-                f"| {phi:.2f} | {p['g']:g} | {fcl:.3g} | {r['N']} | {_f(r['strain']):.2g} "
+                f"| {phi:.2f} | {seed} | {p['g']:g} | {fcl:.3g} | {r['N']} | {_f(r['strain']):.2g} "
                 f"| {state} | {p['E']:.3g} ± {p['err']:.2g} | {p['sigma']:.3g} | "
                 f"{_f(r['eta_r_contact']):.3g} | {_f(r['z_contact']):.2f} | {p['f']:.2f} | "
                 f"{_f(r.get('z_sliding')):.2f} | {wc:.3g} | {_f(r['contact_load_max']):.2g} | "
                 f"{_f(r['min_gap']):.1e} | {_f(r['cpu_s']):.0f} |")
-    lines += ["", "| phi | 1 + eta_r frictionless | constant friction | ratio | sigma*_half "
+    lines += ["", "| phi | seed | 1 + eta_r frictionless | constant friction | ratio | sigma*_half "
               "| steepest d ln eta / d ln sigma | stress falls with rate | flow curve | "
-              "all steady |", "|---|---|---|---|---|---|---|---|---|"]
-    for phi, pts in cv.items():
+              "all steady |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for (phi, seed), pts in cv.items():
         s = summarise(pts)
-        lines.append(f"| {phi:.2f} | {s['E_frictionless']:.3g} | {s['E_friction']:.3g} | "
+        lines.append(f"| {phi:.2f} | {seed} | {s['E_frictionless']:.3g} | {s['E_friction']:.3g} | "
                      f"{s['ratio']:.2f} | {s['sigma_half']:.3g} | {s['slope_max']:.2f} | "
                      f"{'yes' if s['stress_falls'] else 'no'} | {s['kind']} | "
                      f"{'yes' if s['all_steady'] else 'no'} |")
