@@ -178,7 +178,7 @@ def _plot(folder: Path, cv: dict, summ: dict) -> None:
             ax = axes[k]
             ax.plot([p[x] for p in fin], [p[y] for p in fin], color=c, lw=lw,
                     ls="-" if seed == 1 else "--",
-                    label=f"phi = {phi:.2f}, seed {seed}" if k == 0 else None)
+                    label=f"phi = {phi:.2f}, seed {seed}" if k == 2 else None)
             for p in fin:
                 ax.plot(p[x], p[y], color=c, marker="o" if p["steady"] else "s",
                         mfc=c if p["steady"] else "none", ls="none")
@@ -197,7 +197,7 @@ def _plot(folder: Path, cv: dict, summ: dict) -> None:
         ax.set_xlabel("sigma* = sigma / (F_CL / 6 pi a^2)")
     axes[0].set_yscale("log")
     axes[1].set_yscale("log")
-    axes[0].legend(fontsize=8, title="open: not steady", title_fontsize=7)
+    axes[2].legend(fontsize=8, title="open: not steady", title_fontsize=7, loc="lower right")
     fig.suptitle("critical load model, mu = 1, bidisperse 1:1.4, Lees-Edwards", fontsize=9)
     fig.tight_layout()
     fig.savefig(folder / "flow_curves.png", dpi=110)
