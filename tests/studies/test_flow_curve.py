@@ -76,6 +76,10 @@ def test_slopes_and_classification():
     assert wyart_cates(20.0, 40.0, 1.0) == pytest.approx(40.0)
     mid = wyart_cates(20.0, 40.0, 0.5) ** -0.5
     assert mid == pytest.approx(0.5 * (20.0 ** -0.5 + 40.0 ** -0.5))
+    # every finite rate already on the frictional branch: the jump is not resolved
+    rows = _rows(0.56, [0.0, 0.05, 0.1, inf], [35.0, 60.0, 62.0, 60.0])
+    s = summarise(curves(rows)[(0.56, 1)])
+    assert s["kind"].startswith("not resolved") and math.isnan(s["sigma_half"])
     # flat: no thickening
     s = summarise(curves(_rows(0.5, gs, [20.0] * 5))[(0.5, 1)])
     assert s["kind"] == "no thickening" and s["ratio"] == 1.0

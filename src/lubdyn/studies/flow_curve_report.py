@@ -17,7 +17,8 @@ packing (seed):
   while the stress grows with the rate (thickening is continuous at the
   resolution of the rates: a jump between two rates shows as ``s`` close to 1,
   not above it), ``s >= 1`` (or a stress that falls while the rate grows) is the
-  middle branch of an S-shaped, discontinuous flow curve;
+  middle branch of an S-shaped, discontinuous flow curve (a curve whose lowest
+  finite rate is already past half way is "not resolved");
 * the Wyart-Cates reading of each point (:func:`wyart_cates`): the viscosity that
   the measured frictional fraction ``f`` gives when the jamming point moves from
   the frictionless to the frictional one as ``1/phi_J(f) = (1 - f)/phi_J^0 +
@@ -118,10 +119,14 @@ def summarise(points: list) -> dict:
                                                             - math.log(a["sigma"])))
                 break
     smax = max(slopes) if slopes else math.nan
+    below = (math.isnan(half) and bool(fin) and math.isfinite(e0) and math.isfinite(einf)
+             and einf > e0 and math.log(fin[0]["E"]) > 0.5 * (math.log(e0) + math.log(einf)))
     if not slopes:
         kind = "not determined"
     elif falls or smax >= 1.0:
         kind = "discontinuous (S-shaped)"
+    elif below:
+        kind = "not resolved (thickened below the lowest rate)"
     elif smax > 0.05:
         kind = "continuous"
     else:
