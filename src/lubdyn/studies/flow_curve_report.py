@@ -43,9 +43,8 @@ from __future__ import annotations
 import csv
 import math
 import sys
+from itertools import pairwise
 from pathlib import Path
-
-import numpy as np
 
 __all__ = ["local_slope", "wyart_cates", "curves", "summarise", "write_report",
            "markdown_tables", "main"]
@@ -106,12 +105,12 @@ def summarise(points: list) -> dict:
     fin = [p for p in points if 0.0 < p["g"] < math.inf and math.isfinite(p["E"])]
     e0 = lim0[0] if lim0 else math.nan
     einf = liminf[0] if liminf else math.nan
-    slopes = [local_slope(a["g"], a["E"], b["g"], b["E"]) for a, b in zip(fin, fin[1:])]
-    falls = any(b["sigma"] < a["sigma"] for a, b in zip(fin, fin[1:]))
+    slopes = [local_slope(a["g"], a["E"], b["g"], b["E"]) for a, b in pairwise(fin)]
+    falls = any(b["sigma"] < a["sigma"] for a, b in pairwise(fin))
     half = math.nan
     if math.isfinite(e0) and math.isfinite(einf) and einf > e0:
         mid = 0.5 * (math.log(e0) + math.log(einf))
-        for a, b in zip(fin, fin[1:]):
+        for a, b in pairwise(fin):
             la, lb = math.log(a["E"]), math.log(b["E"])
             if (la - mid) * (lb - mid) <= 0 and la != lb:
                 t = (mid - la) / (lb - la)
