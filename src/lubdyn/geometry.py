@@ -27,7 +27,7 @@ from .kernels.geometry import (  # noqa: F401 (re-exported: the kernels' old hom
 
 
 def box_record(state, le_dv: float = 0.0) -> tuple:
-    """The ``Box`` record (:mod:`lubdyn.kernels.records`) of ``state``'s box, as the
+    """The ``BoxRecord`` (:mod:`lubdyn.kernels.records`) of ``state``'s box, as the
     plain tuple the kernels take: ``(lx, ly, lz, periodic_z, le_offset, le_dv)``;
     ``le_dv`` [length/time] is the x-velocity of the Lees-Edwards image one box up
     (the model's ``le_dv``; 0 without Lees-Edwards)."""

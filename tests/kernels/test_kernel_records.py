@@ -21,7 +21,7 @@ from lubdyn.integrators import pair_algebra
 from lubdyn.kernels import forces, gap_limit, geometry, motion, neighbours, pair_pass, schedule
 from lubdyn.kernels.records import (
     Bodies,
-    Box,
+    BoxRecord,
     Candidates,
     ForceSums,
     PairArrays,
@@ -37,7 +37,7 @@ from lubdyn.testing import example_scene
 from lubdyn.testing.reference import pair_form_force_torque
 
 MODULES = (forces, gap_limit, geometry, motion, neighbours, pair_pass, records, schedule)
-RECORD_CLASSES = (PairArrays, PairCoefficients, Bodies, WallArrays, WallCoefficients, Box,
+RECORD_CLASSES = (PairArrays, PairCoefficients, Bodies, WallArrays, WallCoefficients, BoxRecord,
                   Candidates, Schedule, records.PassParams, ForceSums, WallForceSums)
 
 # the kernels whose arguments this module's records group (before: 10 to 32 each)
@@ -79,7 +79,7 @@ def test_every_record_field_is_documented_with_the_record():
 # ------------------------------------------------------------------ references
 
 def _minimum_image_ref(d, box):
-    """Minimum image of separations ``d`` (m, 3) in a ``Box`` record (NumPy)."""
+    """Minimum image of separations ``d`` (m, 3) in a ``BoxRecord`` (NumPy)."""
     lx, ly, lz, periodic_z, le_offset, _ = box
     d = d.copy()
     if periodic_z:
@@ -120,7 +120,7 @@ def _empty_pairs(cap):
 @pytest.mark.parametrize("periodic_z", [False, True])
 def test_active_pairs_match_the_numpy_reference(periodic_z):
     _, pos, radii, ci, cj = _cloud(1)
-    box = as_record(Box(6.0, 6.0, 6.0, periodic_z, 1.7 if periodic_z else 0.0,
+    box = as_record(BoxRecord(6.0, 6.0, 6.0, periodic_z, 1.7 if periodic_z else 0.0,
                         0.4 if periodic_z else 0.0))
     ref = _active_pairs_ref(ci, cj, pos, radii, box, 3.0, 1.0)
     assert 0 < len(ref[0]) < len(ci)
@@ -160,7 +160,7 @@ def test_active_pairs_parallel_is_the_serial_list(nt):
 
 def test_current_min_gap_and_wall_pairs_match_numpy():
     _, pos, radii, ci, cj = _cloud(3)
-    box = as_record(Box(6.0, 6.0, 6.0, True, 2.5, 0.0))
+    box = as_record(BoxRecord(6.0, 6.0, 6.0, True, 2.5, 0.0))
     d = _minimum_image_ref(pos[ci] - pos[cj], box)
     gaps = np.sqrt((d ** 2).sum(1)) - radii[ci] - radii[cj]
     g, k = geometry.current_min_gap(len(ci), as_record(Candidates(ci, cj)), pos, radii, box)
@@ -305,7 +305,7 @@ def test_the_upper_layers_build_records_in_field_order():
     assert coef["squeeze"] is model.res.squeeze and coef["stiffness"] is model.forces.stiffness
     wcoef = dict(zip(WallCoefficients._fields, model.wall_coefficients(), strict=True))
     assert wcoef["normal"] is model.wres.normal and wcoef["force"] is model.wforces.force
-    box = dict(zip(Box._fields, box_record(st, 0.25), strict=True))
+    box = dict(zip(BoxRecord._fields, box_record(st, 0.25), strict=True))
     assert (box["lx"], box["ly"], box["lz"]) == tuple(st.box.lengths)
     assert box["periodic_z"] == st.box.periodic_z and box["le_dv"] == 0.25
     assert PairGeometry().record()[0].size == 0 and WallContacts().record()[0].size == 0

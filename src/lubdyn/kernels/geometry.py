@@ -7,7 +7,7 @@ vector ``e = (r_i - r_j)/r`` (minimum image, Lees-Edwards aware), surface gap
 of j's Lees-Edwards image relative to j. :func:`active_pairs_parallel` is
 :func:`active_pairs_kernel` on ``nt`` candidate ranges at once, with the same list.
 The kernels take the records of :mod:`lubdyn.kernels.records` (the candidates as a
-``Candidates`` record, the box as a ``Box``, and write a ``PairArrays`` or
+``Candidates`` record, the box as a ``BoxRecord``, and write a ``PairArrays`` or
 ``WallArrays`` record); the Python class over them is
 :class:`lubdyn.geometry.PairGeometry`, which builds those records.
 
@@ -104,7 +104,7 @@ def active_pairs_kernel(n_cand, cand, pos, radii, box, reach_factor, max_gap_fac
     """Keep the first ``n_cand`` candidates (``cand``: ``Candidates``) with ``r <
     reach_factor (a_i + a_j)/2`` and gap below ``max_gap_factor * a_e`` (a_e = 2 a_i
     a_j / (a_i + a_j)), in candidate order, at the head of ``out`` (``PairArrays``);
-    return the count. ``pos`` (N, 3) [length], ``radii`` [length], ``box`` a ``Box``
+    return the count. ``pos`` (N, 3) [length], ``radii`` [length], ``box`` a ``BoxRecord``
     record (the records of ``lubdyn.kernels.records``).
 
     ``out.shift`` receives the x-velocity of j's image relative to j (Lees-Edwards:

@@ -11,7 +11,7 @@ Examples
 >>> import numpy as np
 >>> from lubdyn.kernels.motion import advance_positions_kernel
 >>> pos, vel = np.array([[9.9, 1.0, 1.0]]), np.array([[1.0, 0.0, 0.0]])
->>> box = (10.0, 10.0, 10.0, True, 0.0, 0.0)   # a Box record (lubdyn.kernels.records)
+>>> box = (10.0, 10.0, 10.0, True, 0.0, 0.0)   # a BoxRecord (lubdyn.kernels.records)
 >>> float(advance_positions_kernel(pos, vel, 0.2, box))
 1.0
 >>> pos.round(6).tolist()      # wrapped through the x face
@@ -28,7 +28,7 @@ from .schedule import piece
 
 @nb.njit(cache=True, inline="always")
 def _wrap(x, y, z, box):
-    """A new position wrapped into the box (a ``Box`` record), and the x-velocity
+    """A new position wrapped into the box (a ``BoxRecord``), and the x-velocity
     change of a particle crossing a Lees-Edwards boundary in z (shifted by the offset
     in x and by ``le_dv`` in v_x). Scalars only, so that it compiles into the caller's
     loop."""
@@ -58,7 +58,7 @@ def _wrap(x, y, z, box):
 
 @nb.njit(cache=True)
 def advance_positions_kernel(pos, vel, dt, box):
-    """``x += dt v`` and wrap into the box (a ``Box`` record of
+    """``x += dt v`` and wrap into the box (a ``BoxRecord`` of
     ``lubdyn.kernels.records``); returns the largest squared speed (NaN propagates).
     Crossing z with Lees-Edwards shifts x by the offset and v_x by ``le_dv = gdot
     Lz``."""

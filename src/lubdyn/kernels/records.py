@@ -33,7 +33,7 @@ reduced units (indices int64, everything else float64 unless said):
     (z component of the unit normal from the wall to the particle), ``gap``
     [length]; ``normal, tangential`` [force/velocity], ``force`` [force],
     ``stiffness`` [force/length].
-:class:`Box`
+:class:`BoxRecord`
     the periodic box as the kernels see it: edge lengths ``lx, ly, lz`` [length];
     ``periodic_z`` (bool: z periodic, Lees-Edwards images, else walls at z = 0
     and z = lz); ``le_offset`` the x offset [length] and ``le_dv`` the x-velocity
@@ -85,7 +85,7 @@ PairCoefficients = namedtuple("PairCoefficients",
 Bodies = namedtuple("Bodies", ("vel", "omg", "inv_m", "inv_i"))
 WallArrays = namedtuple("WallArrays", ("p", "wall", "nz", "gap"))
 WallCoefficients = namedtuple("WallCoefficients", ("normal", "tangential", "force", "stiffness"))
-Box = namedtuple("Box", ("lx", "ly", "lz", "periodic_z", "le_offset", "le_dv"))
+BoxRecord = namedtuple("BoxRecord", ("lx", "ly", "lz", "periodic_z", "le_offset", "le_dv"))
 Candidates = namedtuple("Candidates", ("i", "j"))
 Schedule = namedtuple("Schedule", ("offsets", "n_domains", "min_block"))
 PassParams = namedtuple("PassParams", ("lookahead", "h", "limit", "relax", "accumulate"))
