@@ -71,6 +71,35 @@ def test_scene_with_only_type_and_dt_resolves_to_the_fast_stable_mode():
     assert again.describe() == d
 
 
+def _warm_start_study():
+    """docs/studies/warm_start_replicas/analyse.py (its decision rule) as a module."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "docs/studies/warm_start_replicas/analyse.py"
+    spec = importlib.util.spec_from_file_location("warm_start_replicas_analyse", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_default_start_is_the_one_the_replica_study_decided():
+    """Issue 19: the warm start becomes the default only if, on the CI replica scene,
+    it passes the CI checks on each of the seed sets 0-11, 12-23, 24-35 and is not
+    worse than the cold start over all 36 (docs/studies/warm_start_replicas/README.md,
+    rule written before the runs). The committed table decides; the default follows."""
+    import pandas as pd
+
+    study = _warm_start_study()
+    sets = pd.read_csv(study.HERE / "sets.csv")
+    assert set(sets["seeds"]) == {"0-11", "12-23", "24-35", "0-35"}
+    assert set(sets["start"]) == {"cold", "warm"}
+    decided, why = study.decide(sets)
+    assert (SemiImplicit(1e-3)._warm is not None) == decided, why
+    # the cold start's own table is that of the CI scene's study
+    cold = sets[(sets["start"] == "cold") & (sets["seeds"] == "0-11")].iloc[0]
+    assert cold["steady"] == 9 and cold["eta_r_in"] == pytest.approx(2.626, abs=1e-3)
+
+
 def test_a_scene_without_an_integrator_type_is_fast_too():
     integ = build_simulation(load_scene(_small_scene({"dt": 1e-3}))).integrator
     _assert_fast(integ)

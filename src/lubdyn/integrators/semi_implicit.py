@@ -84,12 +84,12 @@ class SemiImplicit(Integrator):
         iteration from the impulses the same pairs had at the end of the previous
         step (``lubdyn.integrators.warm_start``) instead of from zero impulses.
         Each step converges to the same tolerance; on the Table 3 case it needs
-        3-4x fewer iterations (docs/performance.md). Not the default: the CI
-        replica test (10 packings of a small Lees-Edwards box) finds 6 of 10 runs
-        steady with it against 8 without. Measured, that is chance, not the warm
-        start: its converged step has no error in the mean flow, over 20 packings
-        both starts give 14 steady runs, and the converged trajectory (tolerance
-        1e-7) gives 5 of the 10 (docs/studies/warm_start_drift).
+        2-4x fewer iterations (docs/performance.md). Not the default: on the CI
+        replica scene (84 spheres, Lees-Edwards, phi 0.35) it passes the CI checks
+        on none of the seed sets 0-11 / 12-23 / 24-35 (5 / 7 / 12 steady runs, the
+        cold start 9 / 7 / 9; N1_in or N2_in error bars too large on the last two),
+        though over the 36 packings the two starts are alike (24 and 25 steady, the
+        same correlation times; docs/studies/warm_start_replicas).
 
     Examples
     --------
