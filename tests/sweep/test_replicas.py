@@ -92,7 +92,11 @@ def test_per_run_errors_cover_the_replica_scatter(tmp_path):
     not on 10-19 (6 steady, eta_r_in 4.35); at phi 0.2 the mean-flow mode freezes
     per packing (eta_r_in 14-40), at phi 0.3 in a 10 a box the N2_in errors are too
     large (0.057) and at phi 0.4 in an 8 a box eta_r_in or N1_in is above the band
-    on one set each."""
+    on one set each. The scene leaves ``warm_start`` to the default, so it checks the
+    default start: with ``warm_start = true`` seeds 0-11 / 12-23 / 24-35 give 5 / 7 /
+    12 steady runs, N1_in 0.41 / 0.097 / 0.38 and N2_in 0.47 / 0.27 / 0.16 (below the
+    band on two sets), which kept the cold start the default
+    (docs/studies/warm_start_replicas)."""
     seeds = REPLICA_SEEDS
     table, summary = run_replicas(tiny_le(box=REPLICA_BOX, phi=REPLICA_PHI), seeds=seeds,
                                   out=tmp_path / "rep", n_workers=2, progress=False)
