@@ -82,11 +82,11 @@ def _warm_start_study():
     return mod
 
 
-def test_the_default_start_is_the_one_the_replica_study_decided():
-    """Issue 19: the warm start becomes the default only if, on the CI replica scene,
-    it passes the CI checks on each of the seed sets 0-11, 12-23, 24-35 and is not
-    worse than the cold start over all 36 (docs/studies/warm_start_replicas/README.md,
-    rule written before the runs). The committed table decides; the default follows."""
+def test_the_first_replica_rule_decided_neither_start():
+    """Issue 19, first rule (docs/studies/warm_start_replicas/README.md, written before
+    the runs): the warm start fails it, and so does the cold start's own table (seed
+    set 12-23 has 7 steady runs; the pooled N2_in chi2/dof is below the band), so the
+    replica test of this size cannot decide; the second rule decides the default."""
     import pandas as pd
 
     study = _warm_start_study()
@@ -94,10 +94,37 @@ def test_the_default_start_is_the_one_the_replica_study_decided():
     assert set(sets["seeds"]) == {"0-11", "12-23", "24-35", "0-35"}
     assert set(sets["start"]) == {"cold", "warm"}
     decided, why = study.decide(sets)
-    assert (SemiImplicit(1e-3)._warm is not None) == decided, why
+    assert not decided and why
+    cold = sets[sets["start"] == "cold"].set_index("seeds")
+    assert not cold.loc["12-23", "passes_ci_checks"] and not cold.loc["0-35", "N2_in_in"]
     # the cold start's own table is that of the CI scene's study
-    cold = sets[(sets["start"] == "cold") & (sets["seeds"] == "0-11")].iloc[0]
-    assert cold["steady"] == 9 and cold["eta_r_in"] == pytest.approx(2.626, abs=1e-3)
+    assert cold.loc["0-11", "steady"] == 9
+    assert cold.loc["0-11", "eta_r_in"] == pytest.approx(2.626, abs=1e-3)
+
+
+def test_the_default_start_is_the_one_the_second_rule_decided():
+    """Issue 19, second rule (README.md there, set before its part B runs): the warm
+    start is the default of a block naming only type and dt iff A (warm and cold
+    equivalent over the 36 packings) and B (three new full warm runs at dt 2e-2 within
+    2.58 combined errors of the cold replicas) hold. The committed tables are what
+    the analysis makes of the committed data; they decide, the default follows."""
+    import pandas as pd
+
+    study = _warm_start_study()
+    part_a = study.equivalence_rows(pd.read_csv(study.HERE / "runs.csv"))
+    part_b = study.part_b_rows(pd.read_csv(study.TTS))
+    committed_a = pd.read_csv(study.HERE / "second_rule_a.csv")
+    committed_b = pd.read_csv(study.HERE / "second_rule_b.csv")
+    assert list(committed_a["check"]) == list(part_a["check"])
+    assert committed_a["holds"].tolist() == part_a["holds"].tolist()
+    np.testing.assert_allclose(committed_a["statistic"], part_a["statistic"], rtol=1e-5)
+    assert list(committed_b["check"]) == list(part_b["check"])
+    assert list(committed_b["status"]) == list(part_b["status"])
+    assert len(part_a) == 6 and part_b["new"].sum() == 4
+    decided, why = study.decide_second(part_a, part_b)
+    assert decided == study.decide_second(committed_a, committed_b)[0]
+    assert (SemiImplicit(1e-3)._warm is not None) == decided, why
+    assert SemiImplicit(1e-3).warm_start == decided, why
 
 
 def test_a_scene_without_an_integrator_type_is_fast_too():

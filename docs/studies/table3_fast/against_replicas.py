@@ -39,7 +39,8 @@ def row(run_dir: Path, replicas_csv: Path) -> dict:
     reps = pd.read_csv(replicas_csv).set_index("column")
     summ = json.loads((run_dir / "summary.json").read_text())
     integ = summ["scene"]["integrator"]
-    out = {"run": run_dir.name, "N": summ["N"], "dt": summ["dt"],
+    out = {"run": run_dir.name, "seed": summ["scene"]["particles"]["seed"],
+           "N": summ["N"], "dt": summ["dt"],
            "warm_start": integ.get("warm_start", False), "status": summ["status"],
            "strain": summ["strain"], "steps": summ["steps"],
            "gs_iterations_per_step": summ["gs_iterations_per_step"],
