@@ -26,7 +26,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: the validated fast setting (docs/accuracy-cost.md, "validated")
 FAST = {"control": FixedControl, "n_sweep": 1, "iterations": 30, "iteration_tolerance": 1e-3,
-        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True, "warm_start": False}
+        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True, "warm_start": True}
 
 
 def _assert_fast(integ):
@@ -35,7 +35,8 @@ def _assert_fast(integ):
     for k in ("iterations", "iteration_tolerance", "relaxation", "gap_aware",
               "implicit_repulsion", "warm_start"):
         assert getattr(integ, k) == FAST[k], k
-    assert integ._warm is None  # the warm start is opt-in (docs/performance.md)
+    # the warm start is the default (docs/studies/warm_start_replicas, second rule)
+    assert integ._warm is not None
 
 
 def _small_scene(integrator: dict, phi: float = 0.4, rotation: bool = True) -> dict:
@@ -127,6 +128,56 @@ def test_the_default_start_is_the_one_the_second_rule_decided():
     assert SemiImplicit(1e-3).warm_start == decided, why
 
 
+def _tiny_run_scene(integrator: dict) -> dict:
+    raw = _small_scene(integrator)
+    raw["box"]["lengths"] = [8, 8, 8]
+    raw["run"] = {"steps": 24}
+    raw["output"] = {"sample_every": 4, "trajectory_every": 0, "checkpoint_every": 6,
+                     "plots": False}
+    return raw
+
+
+def test_warm_start_false_is_the_cold_step_and_every_record_says_which():
+    """The cold start stays as ``warm_start = false``; describe(), the resolved scene
+    and the run's summary say which start ran."""
+    cold = SemiImplicit(1e-3, warm_start=False)
+    assert cold._warm is None and cold.describe()["warm_start"] is False
+    assert SemiImplicit(1e-3).describe()["warm_start"] is True
+    scene = load_scene(_small_scene({"type": "semi_implicit", "dt": 5e-3}))
+    assert scene.resolved["integrator"]["warm_start"] is True
+    scene = load_scene(_small_scene({"type": "semi_implicit", "dt": 5e-3, "warm_start": False}))
+    assert scene.resolved["integrator"]["warm_start"] is False
+    assert build_simulation(scene).integrator._warm is None
+
+
+def test_a_checkpoint_of_a_cold_default_run_resumes_from_its_scene_copy(tmp_path):
+    """A run started before the default changed has ``warm_start = false`` in its
+    resolved scene (``scene.toml`` of the run folder) and in its checkpoint's key:
+    resumed from that copy it continues bit for bit; resumed from a scene naming
+    only type and dt (now warm) it is refused with a clear message."""
+    from lubdyn.errors import LubdynError
+    from lubdyn.io import load_state
+    from lubdyn.runner import run_scene
+
+    old = load_scene(_tiny_run_scene({"type": "semi_implicit", "dt": 5e-3,
+                                      "warm_start": False}))
+    full, part = tmp_path / "full", tmp_path / "part"
+    run_scene(old, full, progress=False)
+    assert run_scene(old, part, progress=False, until_step=12)["status"] == "interrupted"
+    new = load_scene(_tiny_run_scene({"type": "semi_implicit", "dt": 5e-3}))
+    with pytest.raises(LubdynError, match="different scene"):
+        run_scene(new, part, progress=False, resume=True)
+    copy_ = load_scene(part / "scene.toml")
+    assert copy_.resolved["integrator"]["warm_start"] is False
+    s = run_scene(copy_, part, progress=False, resume=True)
+    assert s["status"] == "completed" and s["steps"] == 24
+    a, _, _ = load_state(full / "final_state.npz")
+    b, _, _ = load_state(part / "final_state.npz")
+    assert np.array_equal(a.positions, b.positions)
+    assert np.array_equal(a.velocities, b.velocities) and np.array_equal(a.omegas, b.omegas)
+    assert (full / "observables.csv").read_bytes() == (part / "observables.csv").read_bytes()
+
+
 def test_a_scene_without_an_integrator_type_is_fast_too():
     integ = build_simulation(load_scene(_small_scene({"dt": 1e-3}))).integrator
     _assert_fast(integ)
@@ -150,6 +201,7 @@ def test_adaptive_controls_keep_the_single_sweep_sub_steps():
     for control, cls in (("monitored", MonitoredControl), ("published", PublishedControl)):
         integ = SemiImplicit(1e-4, control=control)
         assert type(integ.control) is cls and integ.iterations == 1
+        assert integ.warm_start is False and integ._warm is None  # not applicable
         assert SemiImplicit(1e-4, control=control, iterations=5).iterations == 5
     assert SemiImplicit(1e-3, control="fixed", iterations=1).iterations == 1
     assert SemiImplicit(1e-3, control=FixedControl(2)).iterations == 30

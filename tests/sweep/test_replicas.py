@@ -29,9 +29,12 @@ def tiny_le(strain: float = 40.0, box: float = 8.0, phi: float = 0.3) -> dict:
             {"type": "lubrication", "cutoff": 3.0, "regularisation": 1e-3},
             {"type": "repulsion", "f0": 8.4318e-3, "tau": 1000, "cutoff": 3.0},
         ],
-        # named explicitly: the test must not depend on the integrator defaults
+        # named explicitly: the test must not depend on the integrator defaults. It
+        # is the cold start's test (warm_start = false); the default's (warm) replica
+        # statistics are the 36-packing study docs/studies/warm_start_replicas, tied
+        # to the default by tests/integrators/test_defaults.py
         "integrator": {"type": "semi_implicit", "dt": 0.01, "control": "fixed",
-                       "iterations": 30, "tolerance": 1e-3},
+                       "iterations": 30, "tolerance": 1e-3, "warm_start": False},
         "run": {"strain": strain},
         "output": {"sample_every": 8, "trajectory_every": 0, "checkpoint_every": 0,
                    "plots": False, "steady_fraction": 1.0},
@@ -92,11 +95,12 @@ def test_per_run_errors_cover_the_replica_scatter(tmp_path):
     not on 10-19 (6 steady, eta_r_in 4.35); at phi 0.2 the mean-flow mode freezes
     per packing (eta_r_in 14-40), at phi 0.3 in a 10 a box the N2_in errors are too
     large (0.057) and at phi 0.4 in an 8 a box eta_r_in or N1_in is above the band
-    on one set each. The scene leaves ``warm_start`` to the default, so it checks the
-    default start: with ``warm_start = true`` seeds 0-11 / 12-23 / 24-35 give 5 / 7 /
-    12 steady runs, N1_in 0.41 / 0.097 / 0.38 and N2_in 0.47 / 0.27 / 0.16 (below the
-    band on two sets), which kept the cold start the default
-    (docs/studies/warm_start_replicas)."""
+    on one set each. The scene names ``warm_start = false``, the cold start these
+    numbers are of: with ``warm_start = true`` (the default since the second rule of
+    docs/studies/warm_start_replicas) seeds 0-11 / 12-23 / 24-35 give 5 / 7 / 12
+    steady runs, N1_in 0.41 / 0.097 / 0.38 and N2_in 0.47 / 0.27 / 0.16 (below the
+    band on two sets); over the 36 packings the two starts are alike (replica means
+    within 0.9 combined errors, 24 / 25 steady), which that study's analysis checks."""
     seeds = REPLICA_SEEDS
     table, summary = run_replicas(tiny_le(box=REPLICA_BOX, phi=REPLICA_PHI), seeds=seeds,
                                   out=tmp_path / "rep", n_workers=2, progress=False)

@@ -45,8 +45,9 @@ class SemiImplicit(Integrator):
     docs/stability.md: one sub-step per step (``control = "fixed"``,
     ``n_sweep = 1``), iterated as over-relaxed block Gauss-Seidel (``iterations =
     30``, ``relaxation = 1.4``, ``tolerance = 1e-3``) with gap-aware convergence,
-    each step's iteration starting from zero pair impulses (``warm_start = True``
-    starts it from the previous step's: several times fewer iterations, opt-in).
+    each step's iteration starting from the previous step's pair impulses
+    (``warm_start = True``: several times fewer iterations; ``warm_start = False``
+    starts every step from zero impulses, the step of earlier releases).
     The paper's sub-stepped scheme (one pass per sub-step, adaptive pass count)
     is :class:`~lubdyn.integrators.semi_implicit_paper.SemiImplicitPaper`
     (``type = "semi_implicit_paper"``).
@@ -80,23 +81,23 @@ class SemiImplicit(Integrator):
     gap_limit : largest fraction of a gap (pair or wall) that may close within one
         step (default 0.5; 0 switches the limiter off). See
         :mod:`lubdyn.kernels.pair_pass`.
-    warm_start : iterated single sub-step only (default False): start each step's
+    warm_start : iterated single sub-step only (default True): start each step's
         iteration from the impulses the same pairs had at the end of the previous
         step (``lubdyn.integrators.warm_start``) instead of from zero impulses.
         Each step converges to the same tolerance; on the Table 3 case it needs
-        2-4x fewer iterations (docs/performance.md). Not the default: on the CI
-        replica scene (84 spheres, Lees-Edwards, phi 0.35) it passes the CI checks
-        on none of the seed sets 0-11 / 12-23 / 24-35 (5 / 7 / 12 steady runs, the
-        cold start 9 / 7 / 9; N1_in or N2_in error bars too large on the last two),
-        though over the 36 packings the two starts are alike (24 and 25 steady, the
-        same correlation times; docs/studies/warm_start_replicas).
+        2-4x fewer iterations (docs/performance.md). The default since the
+        replica study's second rule (docs/studies/warm_start_replicas: warm and
+        cold alike over 36 packings of the CI replica scene, and three new full
+        runs at dt 2e-2 within the cold replicas' errors). Where it does not apply
+        (an adaptive control, ``n_sweep > 1`` or ``iterations = 1``) every step
+        starts from zero and ``warm_start`` reads False.
 
     Examples
     --------
     >>> from lubdyn.integrators import SemiImplicit
     >>> si = SemiImplicit(dt=1e-3)          # dt [time]
-    >>> si.control.name, si.iterations, si.relaxation, si.gap_limit
-    ('fixed', 30, 1.4, 0.5)
+    >>> si.control.name, si.iterations, si.relaxation, si.gap_limit, si.warm_start
+    ('fixed', 30, 1.4, 0.5, True)
     """
 
     #: Gauss-Seidel iterations of the default (fixed-control) iterated step
@@ -131,7 +132,7 @@ class SemiImplicit(Integrator):
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int | None = None,
                  iteration_tolerance: float | None = None, relaxation: float = 1.4,
-                 gap_aware: bool = True, warm_start: bool = False):
+                 gap_aware: bool = True, warm_start: bool = True):
         super().__init__(dt)
         for name, value in (("tolerance", tolerance), ("picard_tolerance", picard_tolerance),
                             ("iteration_tolerance", iteration_tolerance),
@@ -180,6 +181,7 @@ class SemiImplicit(Integrator):
         self.picard_iterations = 0
         self.warm_start = bool(warm_start)
         self._warm = warm_start_for(self)
+        self.warm_start = self._warm is not None  # what the step does (describe, summary)
 
     def setup(self, model, state) -> None:
         """Set the absolute floor of the pass-control norms: ``1e-6`` of a velocity

@@ -55,17 +55,17 @@ from .common import (
 FULL_LADDER = [
     # semi-implicit, iterated backward Euler (stable at large dt)
     {"type": "semi_implicit", "dt": 5e-3, "tolerance": 1e-3, "control": "fixed",
-     "iterations": 30},
+     "iterations": 30, "warm_start": False},
     {"type": "semi_implicit", "dt": 2e-3, "tolerance": 1e-2, "control": "fixed",
-     "iterations": 30},
+     "iterations": 30, "warm_start": False},
     {"type": "semi_implicit", "dt": 2e-3, "tolerance": 1e-3, "control": "fixed",
-     "iterations": 30},
+     "iterations": 30, "warm_start": False},
     {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-3, "control": "fixed",
-     "iterations": 30},
+     "iterations": 30, "warm_start": False},
     {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-3, "control": "fixed",
-     "iterations": 30, "implicit_repulsion": False},
+     "iterations": 30, "implicit_repulsion": False, "warm_start": False},
     {"type": "semi_implicit", "dt": 5e-4, "tolerance": 1e-3, "control": "fixed",
-     "iterations": 30},
+     "iterations": 30, "warm_start": False},
     # semi-implicit as published (sub-stepped sweeps, adaptive count)
     {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-2},
     {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-3},
@@ -191,7 +191,7 @@ def accuracy_cost_study(scene, out_dir, quick: bool = False, workers: int | None
     # 1. pre-shear and the start states
     starts = []
     pre_int = {"type": "semi_implicit", "dt": 1e-3, "tolerance": 1e-3, "control": "fixed",
-               "iterations": 30}
+               "iterations": 30, "warm_start": False}
     prev = None
     for w in range(windows):
         path = out / f"start_w{w}.npz"

@@ -41,7 +41,7 @@ FULL_START = {"si_iterated": 2e-4, "si_published": 2e-4}
 #: the integrators compared: name -> integrator table (without dt)
 INTEGRATORS: dict[str, dict] = {
     "si_iterated": {"type": "semi_implicit", "control": "fixed", "iterations": 30,
-                    "tolerance": 1e-3, "relaxation": 1.4},
+                    "tolerance": 1e-3, "relaxation": 1.4, "warm_start": False},
     "si_published": {"type": "semi_implicit", "control": "monitored", "iterations": 1,
                      "tolerance": 1e-3},
     "velocity_verlet": {"type": "velocity_verlet"},

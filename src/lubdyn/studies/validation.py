@@ -91,7 +91,8 @@ def scene_for(base: dict, r: dict) -> dict:
         if it["type"] in ("lubrication", "repulsion") and "cutoff" in it:
             it["cutoff"] = r["rc"]
     d["integrator"] = {"type": "semi_implicit", "dt": r["dt"], "tolerance": r["tolerance"],
-                       "control": "fixed", "iterations": 30, "relaxation": RELAXATION}
+                       "control": "fixed", "iterations": 30, "relaxation": RELAXATION,
+                       "warm_start": False}
     if r.get("sweeps") == "published":
         d["integrator"].update(control="monitored", iterations=1)
     d["run"] = {"strain": r["strain"]}
