@@ -159,7 +159,10 @@ class _Run:
         if meta.get("scene_key") != _scene_key(self.scene.resolved):
             raise LubdynError(f"cannot resume from {ck}: it was written by a different scene "
                               "(the box, particles, interactions, integrator or observables "
-                              "differ). Use a new --out directory or run without --resume.")
+                              "differ). Use a new --out directory or run without --resume; "
+                              "a run started under other defaults continues from the scene "
+                              f"copy it holds: lubdyn run {self.path('scene.toml')} --out "
+                              f"{self.out} --resume")
         state = state_from_arrays(arrays)
         sim = build_simulation(self.scene, state=state)
         if list(meta["sample_columns"]) != list(sim.buffer.columns):

@@ -165,8 +165,9 @@ def test_a_checkpoint_of_a_cold_default_run_resumes_from_its_scene_copy(tmp_path
     run_scene(old, full, progress=False)
     assert run_scene(old, part, progress=False, until_step=12)["status"] == "interrupted"
     new = load_scene(_tiny_run_scene({"type": "semi_implicit", "dt": 5e-3}))
-    with pytest.raises(LubdynError, match="different scene"):
+    with pytest.raises(LubdynError, match="different scene") as err:
         run_scene(new, part, progress=False, resume=True)
+    assert "scene.toml" in str(err.value) and "--resume" in str(err.value)
     copy_ = load_scene(part / "scene.toml")
     assert copy_.resolved["integrator"]["warm_start"] is False
     s = run_scene(copy_, part, progress=False, resume=True)
