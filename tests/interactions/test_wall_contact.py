@@ -79,7 +79,10 @@ def test_sticks_to_a_moving_wall():
     """A sphere pressed onto the moving bottom wall (Walls, U_b = -gdot Lz / 2) with
     friction and no tangential load rides with it."""
     law = WallContact(kn=KN, mu=0.5, delta_c=DELTA)
-    s, model, _ = run(law, Load(f=1.0, ft=0.0), 400, boundary=Walls(shear_rate=0.02))
+    # 1600 steps: with the default warm start the sphere is still settling onto its
+    # spring equilibrium at step 400 (vz 1e-7, below the iteration tolerance); the
+    # cold start came to rest there 1e-6 short of the equilibrium overlap
+    s, model, _ = run(law, Load(f=1.0, ft=0.0), 1600, boundary=Walls(shear_rate=0.02))
     ub = model.vwall[0]
     assert ub[0] == pytest.approx(-0.1)
     np.testing.assert_allclose(s.velocities[0], ub, atol=1e-9)
