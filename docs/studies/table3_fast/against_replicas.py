@@ -11,7 +11,9 @@ and the run's CPU-s, wall-s, steps and Gauss-Seidel iterations per step from its
     python docs/studies/table3_fast/against_replicas.py \
         --out docs/studies/table3_fast/time_to_solution.csv \
         runs/table3_dt2e-2_warm docs/studies/table3_replicas/replicas.csv \
-        runs/phi45_dt2e-2_warm docs/studies/phi45_replicas/replicas.csv
+        runs/phi45_dt2e-2_warm docs/studies/phi45_replicas/replicas.csv ...
+
+(docs/performance.md, "Time to solution", has the full command with the five runs.)
 """
 
 from __future__ import annotations
