@@ -182,9 +182,10 @@ def test_sigterm_to_the_sweep_client_then_resume(tmp_path):
     from lubdyn.sweep import plan_sweep
 
     # a short first run and a second one long enough that the stop (seen within a
-    # second) lands well before its end
+    # second) lands well before its end (18000 steps: the default warm start takes
+    # about 3x fewer iterations per step than the cold start 6000 were sized for)
     path = _sweep_file(tmp_path, 1500, None, runs=[{"particles.seed": 1, "run.steps": 200},
-                                                  {"particles.seed": 2, "run.steps": 6000}])
+                                                  {"particles.seed": 2, "run.steps": 18000}])
     ids = [v.id for v in plan_sweep(path)]
     runs = tmp_path / "sw" / "runs"
     proc = subprocess.Popen([sys.executable, "-c", "import sys; from lubdyn.cli import main; "
@@ -205,7 +206,7 @@ def test_sigterm_to_the_sweep_client_then_resume(tmp_path):
     s1 = json.loads((runs / ids[1] / "summary.json").read_text())
     assert s1["status"] == "interrupted" and checkpoint_step(runs / ids[1]) == s1["steps"]
     stopped = s1["steps"]
-    assert 0 < stopped < 6000
+    assert 0 < stopped < 18000
     rc = subprocess.run([sys.executable, "-m", "lubdyn", "sweep", str(path), "--workers", "1",
                          "--no-progress", "--resume"], capture_output=True, text=True,
                         timeout=300)
