@@ -154,6 +154,29 @@ def test_state_dict_round_trip_and_empty_start():
     assert other.state_dict()["n_pairs"] == 0
 
 
+def test_a_checkpoint_written_before_the_first_step_restores():
+    """Nothing carried yet (a checkpoint at step 0, flattened to empty arrays): the
+    restored warm start is the cleared one."""
+    from lubdyn.io import restore_simulation, simulation_checkpoint, state_from_arrays
+    from lubdyn.scene import build_simulation
+    from lubdyn.testing import example_scene
+
+    scene = example_scene("periodic", size=10.0, steps=2)
+    sim0 = build_simulation(scene)
+    assert sim0.integrator._warm is not None
+    arrays, meta = simulation_checkpoint(sim0)
+    sim = build_simulation(scene, state=state_from_arrays(arrays))
+    restore_simulation(sim, arrays, meta)
+    fresh = ImpulseWarmStart()
+    got = sim.integrator._warm.state_dict()
+    for k, v in fresh.state_dict().items():
+        assert np.array_equal(got[k], v) and np.shape(got[k]) == np.shape(v), k
+    empty = ImpulseWarmStart()
+    empty.load_state_dict({k: np.asarray(v).ravel() for k, v in fresh.state_dict().items()
+                           if k != "n_pairs"})
+    assert empty.rec.shape == (0, 6)
+
+
 def test_warm_start_applies_only_to_the_single_iterated_sub_step():
     assert SemiImplicit(1e-3, warm_start=True)._warm is not None
     assert SemiImplicit(1e-3, warm_start=False)._warm is None

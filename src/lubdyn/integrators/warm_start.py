@@ -246,7 +246,9 @@ class ImpulseWarmStart:
             return
         self.pi = np.asarray(d["pi"], np.int64)
         self.pj = np.asarray(d["pj"], np.int64)
-        self.rec = np.asarray(d["rec"], float).reshape(len(self.pi), -1)
+        rec = np.asarray(d["rec"], float)
+        # no pairs carried (a checkpoint before the first step): as after clear()
+        self.rec = rec.reshape(len(self.pi), -1) if len(self.pi) else np.zeros((0, 6))
         self.wp = np.asarray(d["wp"], np.int64)
         self.ww = np.asarray(d["ww"], np.int64)
         self.wstore = np.asarray(d["wstore"], float).reshape(len(self.wp), 3)
