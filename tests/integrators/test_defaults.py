@@ -26,7 +26,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: the validated fast setting (docs/accuracy-cost.md, "validated")
 FAST = {"control": FixedControl, "n_sweep": 1, "iterations": 30, "iteration_tolerance": 1e-3,
-        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True, "warm_start": False}
+        "relaxation": 1.4, "gap_aware": True, "implicit_repulsion": True, "warm_start": True}
 
 
 def _assert_fast(integ):
@@ -35,7 +35,8 @@ def _assert_fast(integ):
     for k in ("iterations", "iteration_tolerance", "relaxation", "gap_aware",
               "implicit_repulsion", "warm_start"):
         assert getattr(integ, k) == FAST[k], k
-    assert integ._warm is None  # the warm start is opt-in (docs/performance.md)
+    # the warm start is the default (docs/studies/warm_start_replicas, second rule)
+    assert integ._warm is not None
 
 
 def _small_scene(integrator: dict, phi: float = 0.4, rotation: bool = True) -> dict:
@@ -71,6 +72,113 @@ def test_scene_with_only_type_and_dt_resolves_to_the_fast_stable_mode():
     assert again.describe() == d
 
 
+def _warm_start_study():
+    """docs/studies/warm_start_replicas/analyse.py (its decision rule) as a module."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "docs/studies/warm_start_replicas/analyse.py"
+    spec = importlib.util.spec_from_file_location("warm_start_replicas_analyse", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_first_replica_rule_decided_neither_start():
+    """Issue 19, first rule (docs/studies/warm_start_replicas/README.md, written before
+    the runs): the warm start fails it, and so does the cold start's own table (seed
+    set 12-23 has 7 steady runs; the pooled N2_in chi2/dof is below the band), so the
+    replica test of this size cannot decide; the second rule decides the default."""
+    import pandas as pd
+
+    study = _warm_start_study()
+    sets = pd.read_csv(study.HERE / "sets.csv")
+    assert set(sets["seeds"]) == {"0-11", "12-23", "24-35", "0-35"}
+    assert set(sets["start"]) == {"cold", "warm"}
+    decided, why = study.decide(sets)
+    assert not decided and why
+    cold = sets[sets["start"] == "cold"].set_index("seeds")
+    assert not cold.loc["12-23", "passes_ci_checks"] and not cold.loc["0-35", "N2_in_in"]
+    # the cold start's own table is that of the CI scene's study
+    assert cold.loc["0-11", "steady"] == 9
+    assert cold.loc["0-11", "eta_r_in"] == pytest.approx(2.626, abs=1e-3)
+
+
+def test_the_default_start_is_the_one_the_second_rule_decided():
+    """Issue 19, second rule (README.md there, set before its part B runs): the warm
+    start is the default of a block naming only type and dt iff A (warm and cold
+    equivalent over the 36 packings) and B (three new full warm runs at dt 2e-2 within
+    2.58 combined errors of the cold replicas) hold. The committed tables are what
+    the analysis makes of the committed data; they decide, the default follows."""
+    import pandas as pd
+
+    study = _warm_start_study()
+    part_a = study.equivalence_rows(pd.read_csv(study.HERE / "runs.csv"))
+    part_b = study.part_b_rows(pd.read_csv(study.TTS))
+    committed_a = pd.read_csv(study.HERE / "second_rule_a.csv")
+    committed_b = pd.read_csv(study.HERE / "second_rule_b.csv")
+    assert list(committed_a["check"]) == list(part_a["check"])
+    assert committed_a["holds"].tolist() == part_a["holds"].tolist()
+    np.testing.assert_allclose(committed_a["statistic"], part_a["statistic"], rtol=1e-5)
+    assert list(committed_b["check"]) == list(part_b["check"])
+    assert list(committed_b["status"]) == list(part_b["status"])
+    assert len(part_a) == 6 and part_b["new"].sum() == 4
+    decided, why = study.decide_second(part_a, part_b)
+    assert decided == study.decide_second(committed_a, committed_b)[0]
+    assert (SemiImplicit(1e-3)._warm is not None) == decided, why
+    assert SemiImplicit(1e-3).warm_start == decided, why
+
+
+def _tiny_run_scene(integrator: dict) -> dict:
+    raw = _small_scene(integrator)
+    raw["box"]["lengths"] = [8, 8, 8]
+    raw["run"] = {"steps": 24}
+    raw["output"] = {"sample_every": 4, "trajectory_every": 0, "checkpoint_every": 6,
+                     "plots": False}
+    return raw
+
+
+def test_warm_start_false_is_the_cold_step_and_every_record_says_which():
+    """The cold start stays as ``warm_start = false``; describe(), the resolved scene
+    and the run's summary say which start ran."""
+    cold = SemiImplicit(1e-3, warm_start=False)
+    assert cold._warm is None and cold.describe()["warm_start"] is False
+    assert SemiImplicit(1e-3).describe()["warm_start"] is True
+    scene = load_scene(_small_scene({"type": "semi_implicit", "dt": 5e-3}))
+    assert scene.resolved["integrator"]["warm_start"] is True
+    scene = load_scene(_small_scene({"type": "semi_implicit", "dt": 5e-3, "warm_start": False}))
+    assert scene.resolved["integrator"]["warm_start"] is False
+    assert build_simulation(scene).integrator._warm is None
+
+
+def test_a_checkpoint_of_a_cold_default_run_resumes_from_its_scene_copy(tmp_path):
+    """A run started before the default changed has ``warm_start = false`` in its
+    resolved scene (``scene.toml`` of the run folder) and in its checkpoint's key:
+    resumed from that copy it continues bit for bit; resumed from a scene naming
+    only type and dt (now warm) it is refused with a clear message."""
+    from lubdyn.errors import LubdynError
+    from lubdyn.io import load_state
+    from lubdyn.runner import run_scene
+
+    old = load_scene(_tiny_run_scene({"type": "semi_implicit", "dt": 5e-3,
+                                      "warm_start": False}))
+    full, part = tmp_path / "full", tmp_path / "part"
+    run_scene(old, full, progress=False)
+    assert run_scene(old, part, progress=False, until_step=12)["status"] == "interrupted"
+    new = load_scene(_tiny_run_scene({"type": "semi_implicit", "dt": 5e-3}))
+    with pytest.raises(LubdynError, match="different scene") as err:
+        run_scene(new, part, progress=False, resume=True)
+    assert "scene.toml" in str(err.value) and "--resume" in str(err.value)
+    copy_ = load_scene(part / "scene.toml")
+    assert copy_.resolved["integrator"]["warm_start"] is False
+    s = run_scene(copy_, part, progress=False, resume=True)
+    assert s["status"] == "completed" and s["steps"] == 24
+    a, _, _ = load_state(full / "final_state.npz")
+    b, _, _ = load_state(part / "final_state.npz")
+    assert np.array_equal(a.positions, b.positions)
+    assert np.array_equal(a.velocities, b.velocities) and np.array_equal(a.omegas, b.omegas)
+    assert (full / "observables.csv").read_bytes() == (part / "observables.csv").read_bytes()
+
+
 def test_a_scene_without_an_integrator_type_is_fast_too():
     integ = build_simulation(load_scene(_small_scene({"dt": 1e-3}))).integrator
     _assert_fast(integ)
@@ -94,6 +202,7 @@ def test_adaptive_controls_keep_the_single_sweep_sub_steps():
     for control, cls in (("monitored", MonitoredControl), ("published", PublishedControl)):
         integ = SemiImplicit(1e-4, control=control)
         assert type(integ.control) is cls and integ.iterations == 1
+        assert integ.warm_start is False and integ._warm is None  # not applicable
         assert SemiImplicit(1e-4, control=control, iterations=5).iterations == 5
     assert SemiImplicit(1e-3, control="fixed", iterations=1).iterations == 1
     assert SemiImplicit(1e-3, control=FixedControl(2)).iterations == 30
