@@ -59,8 +59,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..batch import BatchTask, run_batch, scene_key
-from .friction_jamming import FV, append_row, case_scene, collect_row, read_rows
+from . import friction_study
+from .friction_jamming import FV, case_scene, collect_row, run_case
 
 __all__ = ["FlowCase", "FLOW_FIELDS", "flow_cases", "run_flow_case", "collect_flow_row",
            "build_tasks", "run_study", "rebuild_table", "main"]
@@ -104,6 +104,16 @@ class FlowCase:
     def name(self) -> str:
         return f"phi{self.phi:.3f}_g{self.gdot_star:g}_L{self.box:g}_s{self.seed}"
 
+    #: the columns of this study's rows (cases.csv)
+    fields = FLOW_FIELDS
+
+    def describe(self) -> str:
+        return f"phi = {self.phi}, gdot* = {self.gdot_star:g}"
+
+    def collect(self, out, error: str = "") -> dict:
+        """The row of this case from its run folder (:func:`collect_flow_row`)."""
+        return collect_flow_row(self, out, error)
+
     def scene(self) -> dict:
         if not (self.gdot_star >= 0.0):
             raise ValueError(f"gdot* must be >= 0 (0: frictionless, inf: constant "
@@ -122,18 +132,10 @@ def flow_cases(phis, rates, box: float = 10.7, seed: int = 1, strain: float = 2.
 
 
 def run_flow_case(arg) -> dict:
-    """Run one case (``arg = (case, out_dir)``) and return its row."""
-    from ..errors import LubdynError
-    from ..runner import run_scene
-
-    case, out_dir = arg
-    out = Path(out_dir) / case.name
-    error = ""
-    try:
-        run_scene(case.scene(), out, progress=False, overwrite=True)
-    except LubdynError as exc:  # instability: the samples so far are still on disk
-        error = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
-    return collect_flow_row(case, out, error)
+    """Run one case (``arg = (case, out_dir)``) and return its row
+    (:func:`~lubdyn.studies.friction_jamming.run_case`, which collects it with
+    :func:`collect_flow_row`)."""
+    return run_case(arg)
 
 
 def collect_flow_row(case: FlowCase, out, error: str = "") -> dict:
@@ -168,37 +170,24 @@ def collect_flow_row(case: FlowCase, out, error: str = "") -> dict:
 
 
 def build_tasks(cases, runs_dir) -> list:
-    """One :class:`~lubdyn.batch.BatchTask` per case."""
-    return [BatchTask(id=c.name, fn=run_flow_case, arg=(c, str(runs_dir)),
-                      key=scene_key(c.scene()),
-                      describe=f"phi = {c.phi}, gdot* = {c.gdot_star:g}") for c in cases]
+    """One :class:`~lubdyn.batch.BatchTask` per case
+    (:func:`lubdyn.studies.friction_study.build_tasks`)."""
+    return friction_study.build_tasks(cases, runs_dir)
 
 
 def run_study(cases, runs_dir, table, scheduler=None, workers: int = 1,
               force: bool = False, progress: bool = True) -> dict:
-    """Run the cases not yet in ``table`` (by scene key) and append their rows."""
-    table = Path(table)
-    table.parent.mkdir(parents=True, exist_ok=True)
-    by_key = {r["scene_key"]: r for r in read_rows(table)
-              if r.get("status") in ("completed", "unstable")}
-    return run_batch(build_tasks(cases, runs_dir),
-                     on_record=lambda t, rec: append_row(table, rec, FLOW_FIELDS),
-                     done=lambda task: by_key.get(task.key), force=force,
-                     scheduler=scheduler, n_workers=workers, progress=progress,
-                     name="flow_curve", prefix="lubdyn study flow_curve", unit="case",
-                     summary=lambda r: ("completed" if r.get("status") == "completed"
-                                        else str(r.get("status")), r.get("error") or None))
+    """Run the cases not yet in ``table`` (by scene key) and append their rows
+    (:func:`lubdyn.studies.friction_study.run_study`)."""
+    return friction_study.run_study(cases, runs_dir, table, scheduler=scheduler,
+                                    workers=workers, force=force, progress=progress,
+                                    name="flow_curve")
 
 
 def rebuild_table(cases, runs_dir, table) -> list:
     """Write ``table`` anew from the run folders of ``cases`` that exist (e.g. after
     the row format changed); returns the rows."""
-    rows = [collect_flow_row(c, Path(runs_dir) / c.name) for c in cases
-            if (Path(runs_dir) / c.name / "summary.json").exists()]
-    Path(table).unlink(missing_ok=True)
-    for r in rows:
-        append_row(Path(table), r, FLOW_FIELDS)
-    return rows
+    return friction_study.rebuild_table(cases, runs_dir, table)
 
 
 def main(argv=None) -> int:

@@ -114,6 +114,16 @@ class Case:
     def name(self) -> str:
         return f"phi{self.phi:.3f}_mu{self.mu:g}_L{self.box:g}_s{self.seed}"
 
+    #: the columns of this study's rows (cases.csv)
+    fields = ROW_FIELDS
+
+    def describe(self) -> str:
+        return f"phi = {self.phi}, mu = {self.mu:g}"
+
+    def collect(self, out, error: str = "") -> dict:
+        """The row of this case from its run folder (:func:`collect_row`)."""
+        return collect_row(self, out, error)
+
     def scene(self) -> dict:
         return case_scene(self.phi, self.mu, self.box, self.seed, self.kn, self.strain,
                           self.sample_strain, self.dt)
@@ -140,8 +150,8 @@ def _mean_err(values) -> tuple[float, float]:
 
 
 def run_case(arg) -> dict:
-    """Run one case (``arg = (case, out_dir)``) and return its row (``ROW_FIELDS``,
-    from :func:`collect_row`)."""
+    """Run one case (``arg = (case, out_dir)``) and return its row (``case.fields``,
+    from ``case.collect``: :func:`collect_row` for a :class:`Case`)."""
     from ..errors import LubdynError
     from ..runner import run_scene
 
@@ -152,7 +162,7 @@ def run_case(arg) -> dict:
         run_scene(case.scene(), out, progress=False, overwrite=True)
     except LubdynError as exc:  # instability: the samples so far are still on disk
         error = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
-    return collect_row(case, out, error)
+    return case.collect(out, error)
 
 
 def collect_row(case: Case, out, error: str = "") -> dict:

@@ -25,15 +25,18 @@ import argparse
 from pathlib import Path
 
 from ..batch import BatchTask, run_batch, scene_key
-from .friction_jamming import ROW_FIELDS, Case, append_row, collect_row, read_rows, run_case
+from .friction_jamming import ROW_FIELDS, Case, append_row, read_rows, run_case
 
 __all__ = ["build_tasks", "run_study", "rebuild_table", "main"]
 
 
 def build_tasks(cases, runs_dir) -> list:
-    """One :class:`~lubdyn.batch.BatchTask` per case (``fn = run_case``)."""
+    """One :class:`~lubdyn.batch.BatchTask` per case (``fn = run_case``; any case
+    with ``name``, ``scene()``, ``describe()``, ``collect()`` and ``fields``, as
+    :class:`~lubdyn.studies.friction_jamming.Case` and
+    :class:`~lubdyn.studies.flow_curve.FlowCase`)."""
     return [BatchTask(id=c.name, fn=run_case, arg=(c, str(runs_dir)),
-                      key=scene_key(c.scene()), describe=f"phi = {c.phi}, mu = {c.mu:g}")
+                      key=scene_key(c.scene()), describe=c.describe())
             for c in cases]
 
 
@@ -50,16 +53,17 @@ def _finished(table: Path):
 
 
 def run_study(cases, runs_dir, table, scheduler=None, workers: int = 2,
-              force: bool = False, progress: bool = True) -> dict:
-    """Run the cases not yet in ``table`` and append their rows; returns all rows
-    by case name."""
+              force: bool = False, progress: bool = True, name: str = "friction") -> dict:
+    """Run the cases not yet in ``table`` and append their rows (each case's
+    ``fields``); returns all rows by case name. ``name`` names the study in the
+    progress line and the batch."""
     table = Path(table)
     table.parent.mkdir(parents=True, exist_ok=True)
     tasks = build_tasks(cases, runs_dir)
-    return run_batch(tasks, on_record=lambda t, rec: append_row(table, rec),
+    return run_batch(tasks, on_record=lambda t, rec: append_row(table, rec, t.arg[0].fields),
                      done=_finished(table), force=force, scheduler=scheduler,
-                     n_workers=workers, progress=progress, name="friction",
-                     prefix="lubdyn study friction", unit="case",
+                     n_workers=workers, progress=progress, name=name,
+                     prefix=f"lubdyn study {name}", unit="case",
                      summary=lambda r: ("completed" if r.get("status") == "completed"
                                         else str(r.get("status")), r.get("error") or None))
 
@@ -67,12 +71,12 @@ def run_study(cases, runs_dir, table, scheduler=None, workers: int = 2,
 def rebuild_table(cases, runs_dir, table) -> list:
     """Write ``table`` anew from the run folders of ``cases`` (those that exist),
     e.g. after the row format changed; returns the rows."""
-    rows = [collect_row(c, Path(runs_dir) / c.name) for c in cases
+    rows = [(c, c.collect(Path(runs_dir) / c.name)) for c in cases
             if (Path(runs_dir) / c.name / "summary.json").exists()]
     Path(table).unlink(missing_ok=True)
-    for r in rows:
-        append_row(Path(table), r)
-    return rows
+    for c, r in rows:
+        append_row(Path(table), r, c.fields)
+    return [r for _, r in rows]
 
 
 def main(argv=None) -> int:
