@@ -10,8 +10,9 @@ Against a wall the same law acts with ``s`` the sphere-wall gap and ``a_e = a``
 Its stiffness ``k = -df/ds = F0 tau^2 exp(tau h) / (a_e (exp(tau h) - 1)^2)``
 [force/length] lets the semi-implicit integrator treat it linearly implicitly.
 ``tau = 1000`` models hard spheres, ``100`` soft ones. The force has no cut-off of
-its own; it is evaluated for every pair inside the lubrication reach (it is
-negligible there: ``f(1) / F0 ~ tau exp(-tau)``).
+its own; it is evaluated for every pair inside the reach ``cutoff`` where
+``tau h <= 40``, and dropped beyond (below 4.25e-18 F0 tau [force]; see
+:func:`dlvo_kernel`).
 """
 
 from __future__ import annotations
@@ -28,6 +29,10 @@ from ._validators import non_negative, positive
 from .base import PAIR_FORCE, WALL_FORCE, Interaction, PairForces, PairKernel
 
 
+#: the cut of :func:`dlvo_kernel`: pairs with ``tau h`` above it get no force
+TAU_H_CUT = 40.0
+
+
 @nb.njit(cache=True, nogil=True)
 def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
     """Add the repulsion magnitude and stiffness of the first n pairs.
@@ -37,7 +42,26 @@ def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
     [force/length], for gaps ``s`` and radii ``ai``, ``aj`` [length]; ``f0`` [force],
     ``tau`` dimensionless, ``reach`` the centre-distance cut-off in units of
     ``(a_i + a_j)/2``. Gaps at or below zero (overlap) get the force of a tiny
-    positive gap so that the integrator's overlap check, not a NaN, reports them.
+    positive gap (``h = 1e-12``) so that the integrator's overlap check, not a NaN,
+    reports them.
+
+    Evaluation. With ``E = exp(tau h) - 1`` [dimensionless] the force is
+    ``f = F0 tau / E`` and the stiffness ``k = f (tau/a_e) (1 + 1/E)``: one
+    exponential and one reciprocal per pair. ``E`` is ``exp(tau h) - 1`` for
+    ``tau h > 1`` (the subtraction then loses at most a factor ``e/(e - 1)`` of
+    the exponential's rounding) and ``expm1(tau h)`` below. ``f`` and ``k`` are
+    within a relative ``8 (1 + tau h) u`` (``u = 2^-53``: at most 3.6e-14 at the
+    cut) of Eq. (5) and its stiffness at the given ``s, a_i, a_j``, as the
+    quotients of earlier releases were: the factor ``tau h``, the condition number
+    of ``exp(-tau h)``, carries the rounding of ``tau h`` itself.
+
+    Cut. Pairs with ``tau h > 40`` (:data:`TAU_H_CUT`) get nothing: the dropped
+    force is below ``F0 tau exp(-40) / (1 - exp(-40)) = 4.25e-18 F0 tau`` [force],
+    under 1/26 of the double rounding unit (2^-53 = 1.1e-16) of a force of the
+    law's scale ``F0 tau`` (in the paper's scenes ``F0 tau`` is the viscous force
+    ``6 pi eta a^2 gdot``), and the dropped stiffness below ``tau/a_e`` times that
+    [force/length]. The exponential is then evaluated for about one pair in
+    eight of the paper scene.
 
     Examples
     --------
@@ -48,23 +72,29 @@ def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
     >>> f.round(5).tolist(), k.round(2).tolist()
     ([4.90711, 0.00038], [7762.94, 0.38])
     """
+    f0tau = f0 * tau
+    th_min = tau * 1e-12
     for k in range(n):
         a_i = ai[k]
         a_j = aj[k]
         asum = a_i + a_j
         if s[k] + asum >= 0.5 * reach * asum:
             continue
-        # tau h > 40 (h = s/a_e): f / F0 < tau exp(-40), below round-off of any force
-        if tau * s[k] * asum > 80.0 * a_i * a_j:
+        # tau h > 40 (h = s/a_e): the cut (see the docstring)
+        if tau * s[k] * asum > 2.0 * TAU_H_CUT * a_i * a_j:
             continue
-        ae = 2.0 * a_i * a_j / asum
-        h = s[k] / ae
-        if h < 1e-12:
-            h = 1e-12
-        x = np.exp(-tau * h)
-        om = -np.expm1(-tau * h)  # 1 - exp(-tau h), accurate for small tau h
-        force[k] += f0 * tau * x / om
-        stiffness[k] += f0 * tau * tau * x / (om * om) / ae
+        t_ae = tau * asum / (2.0 * a_i * a_j)  # tau / a_e [1/length]
+        th = s[k] * t_ae
+        if th < th_min:
+            th = th_min
+        if th > 1.0:
+            em = np.exp(th) - 1.0
+        else:
+            em = np.expm1(th)  # exp(tau h) - 1, accurate for small tau h
+        rem = 1.0 / em
+        fk = f0tau * rem
+        force[k] += fk
+        stiffness[k] += fk * t_ae * (1.0 + rem)
 
 
 @nb.njit(cache=True, nogil=True)
