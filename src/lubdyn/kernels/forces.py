@@ -38,7 +38,26 @@ def explicit_pair_forces(n, pairs, coef, bodies, rotation, store, out):
     read), ``bodies`` (``Bodies``: ``vel``, and ``omg`` with ``rotation``; masses not
     read) are records of ``lubdyn.kernels.records``; ``out`` (``ForceSums``):
     ``force`` and, with ``rotation``, ``torque`` are added to; with ``store`` the
-    force on i of each pair is written to ``pair_force[k]``."""
+    force on i of each pair is written to ``pair_force[k]``.
+
+    The loop is compiled once for each combination of ``rotation`` and ``store``
+    (their branches folded away); all four perform the same operations in the
+    same order as the loop with the flags tested per pair."""
+    if rotation:
+        if store:
+            _pair_forces(n, pairs, coef, bodies, True, True, out)
+        else:
+            _pair_forces(n, pairs, coef, bodies, True, False, out)
+    elif store:
+        _pair_forces(n, pairs, coef, bodies, False, True, out)
+    else:
+        _pair_forces(n, pairs, coef, bodies, False, False, out)
+
+
+@nb.njit(cache=True, inline="always")
+def _pair_forces(n, pairs, coef, bodies, rotation, store, out):
+    """The loop of :func:`explicit_pair_forces` (inlined into it, so that constant
+    ``rotation`` and ``store`` fold its branches)."""
     pi, pj, e, r, ai, aj, shift, _gap = pairs
     sq, sh, pu, tw, f, _kst = coef
     vel, omg, _inv_m, _inv_i = bodies

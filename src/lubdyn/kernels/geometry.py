@@ -53,6 +53,19 @@ def minimum_image(dx, dy, dz, lx, ly, lz, periodic_z, le_offset):
 @nb.njit(cache=True, inline="always")
 def _active_pairs(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, end,
                   backwards):
+    """:func:`_active_loop` compiled once for walls and once for a box periodic in
+    z (``box.periodic_z`` folded into the loop; the same operations either way)."""
+    lx, ly, lz, periodic_z, le_offset, le_dv = box
+    if periodic_z:
+        return _active_loop(n_cand, cand, pos, radii, (lx, ly, lz, True, le_offset, le_dv),
+                            reach_factor, max_gap_factor, out, end, backwards)
+    return _active_loop(n_cand, cand, pos, radii, (lx, ly, lz, False, le_offset, le_dv),
+                        reach_factor, max_gap_factor, out, end, backwards)
+
+
+@nb.njit(cache=True, inline="always")
+def _active_loop(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, end,
+                 backwards):
     """The one loop that computes a pair's geometry: test the first ``n_cand``
     candidates (``cand``: a ``Candidates`` record) and write the active ones to
     ``out`` (a ``PairArrays`` record) in candidate order, from slot 0 on, or, with

@@ -87,11 +87,28 @@ def pass_pairs_rot(n, pairs, coef, bodies, params, imp, store):
     impulses (1: plain Gauss-Seidel; the stored impulse becomes
     ``old + omega (new - old)``; the fixed point is the same for 0 < omega < 2).
     ``relax = 0`` is the single pass of the paper (no store).
+
+    The loop is compiled once for each case of ``relax = 0`` with and without
+    ``accumulate`` (their branches folded away) and once in general; the three
+    perform the same operations in the same order.
     """
+    lookahead, h, limit, relax, accumulate = params
+    if relax == 0.0 and not accumulate:
+        _pass_rot(n, pairs, coef, bodies, (lookahead, h, limit, 0.0, False), imp, store)
+    elif relax == 0.0:
+        _pass_rot(n, pairs, coef, bodies, (lookahead, h, limit, 0.0, True), imp, store)
+    else:
+        _pass_rot(n, pairs, coef, bodies, params, imp, store)
+
+
+@nb.njit(cache=True, inline="always")
+def _pass_rot(n, pairs, coef, bodies, params, imp, store):
+    """The loop of :func:`pass_pairs_rot` (inlined into it, so that constant
+    ``relax`` and ``accumulate`` fold its branches)."""
+    lookahead, h, limit, relax, accumulate = params
     pi, pj, e, r, ai, aj, shift, gap = pairs
     sq, sh, pu, tw, f, kst = coef
     vel, omg, inv_m, inv_i = bodies
-    lookahead, h, limit, relax, accumulate = params
     for k in range(n):
         i = pi[k]
         j = pj[k]
