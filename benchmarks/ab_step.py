@@ -42,7 +42,9 @@ for _ in range({segments}):
     c = time.process_time()
     sim.run(steps={steps})
     seg.append(1e3 * (time.process_time() - c) / {steps})
-print(json.dumps({{"segments": seg, "digest": float(abs(sim.state.positions).sum())}}))
+import hashlib
+digest = hashlib.sha256(sim.state.positions.tobytes()).hexdigest()[:16]
+print(json.dumps({{"segments": seg, "digest": digest}}))
 """
 
 
@@ -98,15 +100,26 @@ def main(argv=None) -> int:
         a = [x["median"] for x in d["A"]]
         b = [x["median"] for x in d["B"]]
         same = all(x["digest"] == y["digest"] for x, y in zip(d["A"], d["B"], strict=True))
+        # the fastest segment of each leg: other jobs on the cores only add time, so
+        # the minimum is the least disturbed figure
+        amin = [min(x["segments"]) for x in d["A"]]
+        bmin = [min(x["segments"]) for x in d["B"]]
         out["results"][name] = {
             "A_ms": a, "B_ms": b, "A_median": float(np.median(a)),
             "B_median": float(np.median(b)),
             "ratio_B_over_A_of_medians": float(np.median(b) / np.median(a)),
             "ratio_B_over_A_per_round": [y / x for x, y in zip(a, b, strict=True)],
+            "A_segments": [x["segments"] for x in d["A"]],
+            "B_segments": [x["segments"] for x in d["B"]],
+            "A_min_per_round": amin, "B_min_per_round": bmin,
+            "ratio_B_over_A_of_minima": float(min(bmin) / min(amin)),
+            "ratio_B_over_A_of_round_minima_per_round": [y / x for x, y in
+                                                         zip(amin, bmin, strict=True)],
             "same_final_positions": same}
         r = out["results"][name]
         print(f"{name}: A {r['A_median']:.3f}, B {r['B_median']:.3f} cpu-ms/step, "
-              f"B/A {r['ratio_B_over_A_of_medians']:.3f}, same result {same}")
+              f"B/A {r['ratio_B_over_A_of_medians']:.3f} (of the fastest segments "
+              f"{r['ratio_B_over_A_of_minima']:.3f}), same result {same}")
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.out}")
     return 0
