@@ -128,7 +128,8 @@ def cases(a_root: Path, d) -> dict:
     here = Path(rep.__file__).resolve().parents[1]
     a_rep = load_functions(a_src / "interactions" / "repulsion.py", ["dlvo_kernel"])
     b_rep_nok = load_functions(here / "interactions" / "repulsion.py", ["dlvo_kernel"],
-                               subs=[("        stiffness[k] += fk * t_ae * (1.0 + rem)", "        pass")],
+                               subs=[("        stiffness[k] += fk * t_ae * (1.0 + rem)",
+                                      "        pass")],
                                extra={"TAU_H_CUT": rep.TAU_H_CUT})
     a_frc = load_functions(a_src / "kernels" / "forces.py", ["explicit_pair_forces"])
     a_pass = load_functions(a_src / "kernels" / "pair_pass.py", ["pass_pairs_rot"])

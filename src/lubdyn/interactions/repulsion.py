@@ -28,7 +28,6 @@ from ..units import param
 from ._validators import non_negative, positive
 from .base import PAIR_FORCE, WALL_FORCE, Interaction, PairForces, PairKernel
 
-
 #: the cut of :func:`dlvo_kernel`: pairs with ``tau h`` above it get no force
 TAU_H_CUT = 40.0
 

@@ -88,9 +88,7 @@ def pass_pairs_rot(n, pairs, coef, bodies, params, imp, store):
     ``old + omega (new - old)``; the fixed point is the same for 0 < omega < 2).
     ``relax = 0`` is the single pass of the paper (no store).
 
-    The loop is compiled once for each case of ``relax = 0`` with and without
-    ``accumulate`` (their branches folded away) and once in general; the three
-    perform the same operations in the same order.
+    Compiled for ``relax = 0`` with and without ``accumulate`` and in general (same operations).
     """
     lookahead, h, limit, relax, accumulate = params
     if relax == 0.0 and not accumulate:
@@ -103,8 +101,7 @@ def pass_pairs_rot(n, pairs, coef, bodies, params, imp, store):
 
 @nb.njit(cache=True, inline="always")
 def _pass_rot(n, pairs, coef, bodies, params, imp, store):
-    """The loop of :func:`pass_pairs_rot` (inlined into it, so that constant
-    ``relax`` and ``accumulate`` fold its branches)."""
+    """The loop of :func:`pass_pairs_rot`, inlined there (constant flags fold)."""
     lookahead, h, limit, relax, accumulate = params
     pi, pj, e, r, ai, aj, shift, gap = pairs
     sq, sh, pu, tw, f, kst = coef
