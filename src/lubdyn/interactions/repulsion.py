@@ -58,8 +58,8 @@ def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
     force is below ``F0 tau exp(-40) / (1 - exp(-40)) = 4.25e-18 F0 tau`` [force],
     under 1/26 of the double rounding unit (2^-53 = 1.1e-16) of a force of the
     law's scale ``F0 tau`` (in the paper's scenes ``F0 tau`` is the viscous force
-    ``6 pi eta a^2 gdot``), and the dropped stiffness below ``tau/a_e`` times that
-    [force/length]. The exponential is then evaluated for about one pair in
+    ``6 pi eta a^2 gdot``), and the dropped stiffness ``(tau/a_e)(1 + e^-40)`` times
+    that [force/length]. The exponential is then evaluated for about one pair in
     eight of the paper scene.
 
     Examples
