@@ -87,11 +87,25 @@ def pass_pairs_rot(n, pairs, coef, bodies, params, imp, store):
     impulses (1: plain Gauss-Seidel; the stored impulse becomes
     ``old + omega (new - old)``; the fixed point is the same for 0 < omega < 2).
     ``relax = 0`` is the single pass of the paper (no store).
+
+    Compiled for ``relax = 0`` with and without ``accumulate`` and in general (same operations).
     """
+    lookahead, h, limit, relax, accumulate = params
+    if relax == 0.0 and not accumulate:
+        _pass_rot(n, pairs, coef, bodies, (lookahead, h, limit, 0.0, False), imp, store)
+    elif relax == 0.0:
+        _pass_rot(n, pairs, coef, bodies, (lookahead, h, limit, 0.0, True), imp, store)
+    else:
+        _pass_rot(n, pairs, coef, bodies, params, imp, store)
+
+
+@nb.njit(cache=True, inline="always")
+def _pass_rot(n, pairs, coef, bodies, params, imp, store):
+    """The loop of :func:`pass_pairs_rot`, inlined there (constant flags fold)."""
+    lookahead, h, limit, relax, accumulate = params
     pi, pj, e, r, ai, aj, shift, gap = pairs
     sq, sh, pu, tw, f, kst = coef
     vel, omg, inv_m, inv_i = bodies
-    lookahead, h, limit, relax, accumulate = params
     for k in range(n):
         i = pi[k]
         j = pj[k]
