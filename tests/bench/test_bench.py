@@ -69,3 +69,19 @@ def test_scaling_boxes():
     d = bench.make_scene(laws=("lubrication",), boundary="none")
     assert [t["type"] for t in d["interactions"]] == ["lubrication"]
     assert d["flow"]["shear_rate"] == 0.0
+
+
+def test_failed_records_exit_3_and_keep_the_json(tmp_path, capsys):
+    """A record that fails (here: every isolated record times out at once) makes
+    ``lubdyn bench`` exit 3 with one error paragraph naming it; the JSON is written
+    with the failed records' errors as their status."""
+    out = tmp_path / "bench.json"
+    code = cli_main(["bench", "--quick", "--cases", "paper", "--isolate", "--timeout", "0.01",
+                     "--out", str(out), "--cache-dir", str(tmp_path / "cache")])
+    assert code == 3
+    err = capsys.readouterr().err
+    assert err.count("lubdyn: error:") == 1
+    data = json.loads(out.read_text())
+    assert data["records"] and all(r["status"].startswith("error") for r in data["records"])
+    assert f"{len(data['records'])} of {len(data['records'])} benchmark records failed" in \
+        " ".join(err.split())

@@ -76,8 +76,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def handle(args) -> int:
-    """Run ``lubdyn bench`` with parsed ``args``; 0 (failed records are listed)."""
-    from ..errors import LubdynError
+    """Run ``lubdyn bench`` with parsed ``args``.
+
+    Returns 0 when every record timed; 3 (``EXIT_UNSTABLE``, as ``lubdyn sweep`` and
+    ``lubdyn study`` for a failed task) when any record failed, after one
+    ``lubdyn: error:`` paragraph naming them. The JSON is written either way.
+    """
+    from ..cli.commands import report_error
+    from ..errors import EXIT_OK, EXIT_UNSTABLE, LubdynError
 
     if getattr(args, "workers", 1) is not None and getattr(args, "workers", 1) < 1:
         raise LubdynError(f"--workers must be >= 1, got {args.workers}.")
@@ -93,9 +99,16 @@ def handle(args) -> int:
     if args.plot:
         plot_scaling(data, args.plot)
     bad = [r for r in data["records"] if r.get("status") != "ok"]
-    for r in bad:
-        print(f"lubdyn bench: {r['case']} {r['label']}: {r['status']}", file=sys.stderr)
-    return 0
+    if not bad:
+        return EXIT_OK
+    # a failed record must not look like a finished benchmark to a script or a job
+    # array: the JSON keeps every record (the failed ones with their error as status)
+    where = f" ({args.out})" if args.out else ""
+    listed = "; ".join(f"{r['case']} {r.get('label', '')}: {r['status']}" for r in bad)
+    report_error(f"{len(bad)} of {len(data['records'])} benchmark records failed "
+                 f"({listed}). The benchmark JSON{where} holds every record, the failed "
+                 "ones with their error as status.")
+    return EXIT_UNSTABLE
 
 
 def main(argv=None) -> int:
