@@ -133,3 +133,41 @@ def test_replicas_command(tmp_path, capsys):
     assert "no steady state reached: run longer" in out
     assert "nothing to compare" in out
     assert main(["replicas", str(scene), "--seeds", "1"]) == 2
+
+
+def _doc_script(rel: str):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / rel
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod, path.parent
+
+
+def test_two_replica_sets_compare_by_combined_standard_error():
+    """docs/studies/table3_fast/replica_sets.py: the difference of two replica means
+    over their combined standard error, on a table built by hand, and the committed
+    comparison of the dt 2e-2 set against the reference is what its inputs give."""
+    import pandas as pd
+
+    mod, here = _doc_script("docs/studies/table3_fast/replica_sets.py")
+    a = pd.DataFrame({"column": ["eta_r", "N1"], "n": [4, 4], "mean": [6.0, -1.0],
+                      "replica_se": [0.3, 0.1], "chi2_per_dof": [1.0, 1.0],
+                      "consistent": [True, True]})
+    b = pd.DataFrame({"column": ["eta_r", "only_b"], "n": [6, 6], "mean": [6.5, 2.0],
+                      "replica_se": [0.4, 0.1], "chi2_per_dof": [3.0, 1.0],
+                      "consistent": [False, True]})
+    out = mod.compare(a, b)
+    assert list(out["column"]) == ["eta_r"]  # only the columns both sets have
+    r = out.iloc[0]
+    assert r["z"] == pytest.approx(0.5 / 0.5) and r["relative"] == pytest.approx(0.5 / 6.0)
+    assert r["chi2_per_dof_b"] == 3.0 and not r["consistent_b"]
+    # the committed table is reproduced from the committed replica tables
+    ref = pd.read_csv(here.parent / "table3_replicas" / "replicas.csv")
+    new = pd.read_csv(here / "replicas_dt2e-2" / "replicas.csv")
+    committed = pd.read_csv(here / "replicas_dt2e-2" / "against_reference.csv")
+    again = mod.compare(ref, new)
+    assert list(again["column"]) == list(committed["column"])
+    np.testing.assert_allclose(again["z"], committed["z"], rtol=1e-4)
