@@ -54,7 +54,7 @@ def dlvo_kernel(s, ai, aj, n, f0, tau, reach, force, stiffness):
     quotients of earlier releases were: the factor ``tau h``, the condition number
     of ``exp(-tau h)``, carries the rounding of ``tau h`` itself.
 
-    Cut. Pairs with ``tau h > 40`` (:data:`TAU_H_CUT`) get nothing: the dropped
+    Cut. Pairs with ``tau h > 40`` (``TAU_H_CUT``) get nothing: the dropped
     force is below ``F0 tau exp(-40) / (1 - exp(-40)) = 4.25e-18 F0 tau`` [force],
     under 1/26 of the double rounding unit (2^-53 = 1.1e-16) of a force of the
     law's scale ``F0 tau`` (in the paper's scenes ``F0 tau`` is the viscous force
