@@ -1,0 +1,154 @@
+"""The stress-controlled flow curves (lubdyn.studies.stress_flow / _rows / _report).
+
+Default run: the scenes (the flow-curve study's, with the stress imposed and the
+critical load set from sigma*), the chain keys, the window rate, the slopes and
+hysteresis of the report on synthetic rows, and a smoke run of the machinery (a
+tiny fresh run and one chained on it: the chained run starts from the other's
+final state, and a second call runs nothing). Opt-in (slow): two stresses at
+phi = 0.56 in the study's box.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from lubdyn.studies.friction_jamming import ETA, GDOT, append_row, case_scene, read_rows
+from lubdyn.studies.stress_flow import (
+    STRESS_FIELDS,
+    StressCase,
+    e_ref,
+    run_study,
+    stress_cases,
+    sweep_cases,
+)
+from lubdyn.studies.stress_flow_report import hysteresis, points, slope, write_report
+from lubdyn.studies.stress_flow_rows import window_rate
+
+
+def test_scene_is_the_flow_curve_scene_under_stress_control():
+    c = StressCase(0.56, 0.7, strain=1.0)
+    sc = c.scene()
+    ref = case_scene(0.56, 1.0, box=10.7, seed=1, strain=1.0)
+    sigma = ETA * GDOT * e_ref(0.56)
+    assert sc["flow"] == {"shear_stress": pytest.approx(sigma)}
+    assert e_ref(0.56) == pytest.approx(45.0)
+    con = sc["interactions"][2]
+    # sigma* = sigma / sigma_CL with sigma_CL = F_CL / (6 pi a^2), a = 1
+    assert sigma / (con["f_cl"] / (6 * math.pi)) == pytest.approx(0.7)
+    assert con["mu"] == 1.0 and con["kn"] == ref["interactions"][2]["kn"]
+    assert sc["run"] == {"steps": math.ceil(1.0 / (GDOT * 2e-3) - 1e-9)}
+    assert sc["integrator"] == ref["integrator"]
+    for k in ("box", "particles", "fluid", "neighbours"):
+        assert sc[k] == ref[k]
+    assert sc["interactions"][:2] == ref["interactions"][:2]
+    assert StressCase(0.56, math.inf).scene()["interactions"][2]["f_cl"] == 0.0
+    with pytest.raises(ValueError, match="sigma"):
+        StressCase(0.56, 0.0).scene()
+    assert [x.sigma_star for x in stress_cases([0.56], (0.1, 1.0))] == [0.1, 1.0]
+
+
+def test_sweep_chains_and_keys():
+    sw = sweep_cases(0.58, (3.0, 0.3, 1.0))
+    assert [(c.sigma_star, c.branch) for c in sw] == [
+        (0.3, "fresh"), (1.0, "up"), (3.0, "up"), (1.0, "down"), (0.3, "down")]
+    assert sw[0].after is None and all(b.after is a for a, b in zip(sw, sw[1:], strict=False))
+    # the same scene started from another state is another case
+    fresh = StressCase(0.58, 1.0)
+    assert sw[1].scene() == fresh.scene() and sw[1].key() != fresh.key()
+    assert sw[1].key() != sw[3].key() and len({c.name for c in sw}) == 5
+
+
+def test_window_rate_and_slopes():
+    t = np.linspace(0.0, 8.0, 33)
+    g, e = window_rate(t, 0.5 * t)
+    assert g == pytest.approx(0.5) and e == pytest.approx(0.0, abs=1e-15)
+    # a rate that changes between blocks has a block error
+    g, e = window_rate(t, np.where(t < 4, t, 4 + 3 * (t - 4)))
+    assert g == pytest.approx(2.0) and e > 0
+    # a rate that falls from 2 to 1 while the stress doubles: slope -1
+    s, err, beyond = slope(1.0, 2.0, 0.1, 2.0, 1.0, 0.1)
+    assert s == pytest.approx(-1.0) and beyond
+    assert err == pytest.approx(math.hypot(0.05, 0.1) / math.log(2.0))
+    # overlapping error bars: not beyond, even if the mean falls
+    assert not slope(1.0, 2.0, 0.6, 2.0, 1.5, 0.6)[2]
+
+
+def _row(phi, s, g, ge, branch="fresh"):
+    return {"case": f"{phi}_{s}_{branch}", "phi": phi, "branch": branch, "sigma_star": s,
+            "gdot_star": g, "gdot_star_err": ge, "one_plus_eta_r": s / g,
+            "one_plus_eta_r_err": s / g * ge / g, "z_contact": 2.0, "z_friction": 1.0,
+            "steady": False, "stress_within_2pct": 1.0, "status": "completed",
+            "strain": 1.0}
+
+
+def test_report_s_shape_and_hysteresis(tmp_path):
+    rows = [_row(0.58, s, g, 0.001) for s, g in ((0.3, 0.02), (1.0, 0.03), (3.0, 0.02))]
+    rows += [_row(0.58, 1.0, 0.03, 0.001, "up"), _row(0.58, 3.0, 0.02, 0.001, "up"),
+             _row(0.58, 1.0, 0.01, 0.002, "down"), _row(0.58, 0.3, 0.02, 0.001, "down")]
+    for r in rows:
+        append_row(tmp_path / "cases.csv", r, STRESS_FIELDS)
+    pts = points(read_rows(tmp_path / "cases.csv"))
+    fresh = pts[(0.58, "fresh")]
+    assert fresh[0]["slope"] > 0 and fresh[1]["slope"] < 0 and fresh[1]["beyond"]
+    h = {x["sigma_star"]: x for x in hysteresis(pts)}
+    # the lowest stress's "up" point is the fresh run the sweep starts from
+    assert set(h) == {0.3, 1.0} and h[0.3]["z"] == pytest.approx(0.0)
+    assert h[1.0]["z"] == pytest.approx(-0.02 / math.hypot(0.001, 0.002))
+    rate_dir = tmp_path / "rate"
+    rate_dir.mkdir()
+    (rate_dir / "curves.csv").write_text(
+        "phi,seed,gdot_star,sigma_star,one_plus_eta_r,err,frictional_fraction,steady,case\n"
+        "0.58,1,0.05,2.0,40,1,0.5,False,x\n0.58,1,inf,0,60,1,1,False,y\n")
+    write_report(tmp_path, rate_dir)
+    assert (tmp_path / "stress_flow.png").stat().st_size > 0
+    assert len(read_rows(tmp_path / "curves.csv")) == 7
+    text = (tmp_path / "tables.md").read_text()
+    assert "falls beyond the errors" in text and "(down - up) / error" in text
+
+
+def test_smoke_fresh_and_chained(tmp_path):
+    """A fresh run (N = 65, 150 steps) and one chained on it at a higher stress,
+    through the batch; the chained run starts from the fresh one's final state, the
+    stress is held, and a second call reuses the rows."""
+    from lubdyn.io import load_checkpoint
+
+    steps = 150
+    strain = steps * 5e-3 * GDOT
+    base = StressCase(0.55, 0.3, box=9.0, strain=strain, dt=5e-3, sample_strain=0.002)
+    up = StressCase(0.55, 3.0, box=9.0, strain=strain, dt=5e-3, sample_strain=0.002,
+                    after=base, branch="up")
+    table = tmp_path / "cases.csv"
+    recs = run_study([base, up], tmp_path / "runs", table, scheduler="inline",
+                     progress=False)
+    rows = {r["branch"]: r for r in read_rows(table)}
+    for r in rows.values():
+        assert r["status"] == "completed" and r["error"] == "" and int(r["N"]) == 65
+        assert float(r["gdot"]) > 0 and float(r["stress_within_2pct"]) > 0.5
+        e = float(r["one_plus_eta_r"])
+        assert float(r["gdot_star"]) == pytest.approx(float(r["sigma_star"]) / e)
+    end, _ = load_checkpoint(tmp_path / "runs" / base.name / "final_state.npz")
+    a, meta = load_checkpoint(tmp_path / "runs" / up.name / "checkpoint.npz")
+    assert meta["step"] == 2 * steps
+    assert float(rows["up"]["strain"]) < 1.5 * strain * 10
+    first = read_rows(tmp_path / "runs" / up.name / "observables.csv")[0]
+    assert int(first["step"]) > steps and float(first["strain"]) < float(rows["up"]["strain"])
+    assert end["state_positions"].shape == a["state_positions"].shape
+    again = run_study([base, up], tmp_path / "runs", table, scheduler="inline",
+                      progress=False)
+    assert len(read_rows(table)) == 2 and again.keys() == recs.keys()
+
+
+@pytest.mark.slow
+def test_stress_control_holds_at_phi_056(tmp_path):
+    """Two stresses at phi = 0.56 (box 10.7, N = 111, strain 1): the controller
+    holds the stress, the run is healthy, and the higher sigma* has the higher
+    viscosity (thickening) with more frictional contacts."""
+    cases = stress_cases([0.56], (0.3, 3.0), strain=1.0)
+    run_study(cases, tmp_path / "runs", tmp_path / "cases.csv", scheduler="inline",
+              progress=False)
+    pts = points(read_rows(tmp_path / "cases.csv"))[(0.56, "fresh")]
+    assert all(p["status"] == "completed" and p["hold"] > 0.9 for p in pts)
+    assert pts[1]["E"] > pts[0]["E"] and pts[1]["f"] > pts[0]["f"]
