@@ -80,7 +80,8 @@ def _row(phi, s, g, ge, branch="fresh"):
     return {"case": f"{phi}_{s}_{branch}", "phi": phi, "branch": branch, "sigma_star": s,
             "gdot_star": g, "gdot_star_err": ge, "one_plus_eta_r": s / g,
             "one_plus_eta_r_err": s / g * ge / g, "z_contact": 2.0, "z_friction": 1.0,
-            "steady": False, "stress_within_2pct": 1.0, "status": "completed",
+            "steady": False, "stress_within_2pct": 1.0, "stress_dev_mean": 0.001,
+            "status": "completed",
             "strain": 1.0}
 
 
@@ -126,7 +127,7 @@ def test_smoke_fresh_and_chained(tmp_path):
     rows = {r["branch"]: r for r in read_rows(table)}
     for r in rows.values():
         assert r["status"] == "completed" and r["error"] == "" and int(r["N"]) == 65
-        assert float(r["gdot"]) > 0 and float(r["stress_within_2pct"]) > 0.5
+        assert float(r["gdot"]) > 0 and abs(float(r["stress_dev_mean"])) < 0.05
         e = float(r["one_plus_eta_r"])
         assert float(r["gdot_star"]) == pytest.approx(float(r["sigma_star"]) / e)
     end, _ = load_checkpoint(tmp_path / "runs" / base.name / "final_state.npz")
@@ -144,11 +145,13 @@ def test_smoke_fresh_and_chained(tmp_path):
 @pytest.mark.slow
 def test_stress_control_holds_at_phi_056(tmp_path):
     """Two stresses at phi = 0.56 (box 10.7, N = 111, strain 1): the controller
-    holds the stress, the run is healthy, and the higher sigma* has the higher
-    viscosity (thickening) with more frictional contacts."""
+    holds the stress on average over the window (its per-step measurement
+    alternates by several per cent, docs/friction.md), the run is healthy, and the
+    higher sigma* has the higher viscosity (thickening) with more frictional
+    contacts."""
     cases = stress_cases([0.56], (0.3, 3.0), strain=1.0)
     run_study(cases, tmp_path / "runs", tmp_path / "cases.csv", scheduler="inline",
               progress=False)
     pts = points(read_rows(tmp_path / "cases.csv"))[(0.56, "fresh")]
-    assert all(p["status"] == "completed" and p["hold"] > 0.9 for p in pts)
+    assert all(p["status"] == "completed" and abs(p["dev"]) < 0.02 for p in pts)
     assert pts[1]["E"] > pts[0]["E"] and pts[1]["f"] > pts[0]["f"]

@@ -69,7 +69,8 @@ def slope(s1, g1, e1, s2, g2, e2) -> tuple[float, float, bool]:
 def points(rows) -> dict:
     """``{(phi, branch): [point, ...]}`` sorted by stress; a point is a dict with
     ``s`` (sigma*), ``g`` (gdot*), ``ge``, ``E`` (1 + eta_r), ``Ee``, ``f``, ``steady``,
-    ``hold`` (fraction of samples within 2 % of sigma), ``status`` and ``case``; each
+    ``hold`` (fraction of samples within 2 % of sigma), ``dev`` (mean measured
+stress over sigma, minus 1), ``status`` and ``case``; each
     point but the last has ``slope``, ``slope_err`` and ``beyond`` to the next."""
     out: dict = {}
     for r in rows:
@@ -78,7 +79,8 @@ def points(rows) -> dict:
             "s": _f(r["sigma_star"]), "g": _f(r["gdot_star"]), "ge": _f(r["gdot_star_err"]),
             "E": _f(r["one_plus_eta_r"]), "Ee": _f(r["one_plus_eta_r_err"]),
             "f": zf / zc if zc > 0 else 0.0, "steady": str(r.get("steady")) == "True",
-            "hold": _f(r.get("stress_within_2pct")), "status": r.get("status", ""),
+            "hold": _f(r.get("stress_within_2pct")), "dev": _f(r.get("stress_dev_mean")),
+            "status": r.get("status", ""),
             "case": r["case"], "strain": _f(r.get("strain"))})
     for pts in out.values():
         pts.sort(key=lambda p: p["s"])
@@ -114,8 +116,8 @@ def _g(x, d=3) -> str:
 
 
 def markdown_tables(pts: dict, hyst: list) -> str:
-    lines = ["| phi | branch | sigma* | gdot* | 1 + eta_r | frictional | held (2 %) | "
-             "strain | steady | d ln gdot / d ln sigma (to next) |",
+    lines = ["| phi | branch | sigma* | gdot* | 1 + eta_r | frictional | stress: mean "
+             "dev., within 2 % | strain | steady | d ln gdot / d ln sigma (to next) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for (phi, br), ps in sorted(pts.items(), key=lambda kv: (kv[0][0], kv[0][1] != "fresh",
                                                              kv[0][1] != "up")):
@@ -124,7 +126,7 @@ def markdown_tables(pts: dict, hyst: list) -> str:
                   + (" (falls beyond the errors)" if p["beyond"] else ""))
             lines.append(f"| {phi:.2f} | {br} | {p['s']:g} | {_g(p['g'])} ± {_g(p['ge'], 2)} | "
                          f"{_g(p['E'])} ± {_g(p['Ee'], 2)} | {p['f']:.2f} | "
-                         f"{_g(p['hold'], 2)} | {_g(p['strain'], 2)} | "
+                         f"{p['dev']:+.3f}, {_g(p['hold'], 2)} | {_g(p['strain'], 2)} | "
                          f"{'yes' if p['steady'] else 'no'} | {sl} |")
     if hyst:
         lines += ["", "| phi | sigma* | gdot* up | gdot* down | (down - up) / error |",
@@ -190,7 +192,8 @@ def write_report(d, rate_dir="docs/studies/flow_curves") -> dict:
     pts = points(read_rows(d / "cases.csv"))
     hyst = hysteresis(pts)
     fields = ["phi", "branch", "sigma_star", "gdot_star", "gdot_star_err", "one_plus_eta_r",
-              "err", "frictional_fraction", "stress_within_2pct", "steady", "slope_to_next",
+              "err", "frictional_fraction", "stress_dev_mean", "stress_within_2pct", "steady",
+              "slope_to_next",
               "slope_err", "falls_beyond_errors", "case"]
     with open(d / "curves.csv", "w", newline="") as fh:
         w = csv.writer(fh)
@@ -199,7 +202,7 @@ def write_report(d, rate_dir="docs/studies/flow_curves") -> dict:
             for p in ps:
                 w.writerow([phi, br, p["s"], f"{p['g']:.4g}", f"{p['ge']:.2g}",
                             f"{p['E']:.4g}", f"{p['Ee']:.2g}", f"{p['f']:.3f}",
-                            f"{p['hold']:.3f}", p["steady"], f"{p.get('slope', math.nan):.3f}",
+                            f"{p['dev']:.4f}", f"{p['hold']:.3f}", p["steady"], f"{p.get('slope', math.nan):.3f}",
                             f"{p.get('slope_err', math.nan):.3f}", p.get("beyond", ""),
                             p["case"]])
     with open(d / "hysteresis.csv", "w", newline="") as fh:
