@@ -229,8 +229,9 @@ def run_stress_case(arg) -> dict:
                 run_scene(sc, out, progress=False, resume=True)
             else:
                 run_scene(sc, out, progress=False, overwrite=True)
-        except LubdynError as exc:  # instability: the samples so far are on disk
+        except LubdynError as exc:  # a scene error, or an instability (samples on disk)
             error = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
+        out.mkdir(parents=True, exist_ok=True)
         (out / "case.json").write_text(json.dumps(
             {"key": case.key(), "after": case.after.name if case.after else None}))
     return collect_stress_row(case, out, error)

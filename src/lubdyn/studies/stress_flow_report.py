@@ -116,8 +116,8 @@ def _g(x, d=3) -> str:
 
 
 def markdown_tables(pts: dict, hyst: list) -> str:
-    lines = ["| phi | branch | sigma* | gdot* | 1 + eta_r | frictional | stress: mean "
-             "dev., within 2 % | strain | steady | d ln gdot / d ln sigma (to next) |",
+    lines = ["| phi | branch | sigma* | gdot* | 1 + eta_r | frictional | measured stress: "
+             "mean / sigma - 1, within 2 % | strain | steady | d ln gdot / d ln sigma (to next) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for (phi, br), ps in sorted(pts.items(), key=lambda kv: (kv[0][0], kv[0][1] != "fresh",
                                                              kv[0][1] != "up")):
