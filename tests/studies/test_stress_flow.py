@@ -98,6 +98,9 @@ def test_report_s_shape_and_hysteresis(tmp_path):
     # the lowest stress's "up" point is the fresh run the sweep starts from
     assert set(h) == {0.3, 1.0} and h[0.3]["z"] == pytest.approx(0.0)
     assert h[1.0]["z"] == pytest.approx(-0.02 / math.hypot(0.001, 0.002))
+    # another packing is a branch of its own
+    other = dict(_row(0.58, 1.0, 0.03, 0.001), seed=2)
+    assert (0.58, "fresh (seed 2)") in points(read_rows(tmp_path / "cases.csv") + [other])
     rate_dir = tmp_path / "rate"
     rate_dir.mkdir()
     (rate_dir / "curves.csv").write_text(
@@ -130,13 +133,21 @@ def test_smoke_fresh_and_chained(tmp_path):
         assert float(r["gdot"]) > 0 and abs(float(r["stress_dev_mean"])) < 0.05
         e = float(r["one_plus_eta_r"])
         assert float(r["gdot_star"]) == pytest.approx(float(r["sigma_star"]) / e)
-    end, _ = load_checkpoint(tmp_path / "runs" / base.name / "final_state.npz")
-    a, meta = load_checkpoint(tmp_path / "runs" / up.name / "checkpoint.npz")
+    end, end_meta = load_checkpoint(tmp_path / "runs" / base.name / "checkpoint.npz")
+    _, meta = load_checkpoint(tmp_path / "runs" / up.name / "checkpoint.npz")
     assert meta["step"] == 2 * steps
-    assert float(rows["up"]["strain"]) < 1.5 * strain * 10
+    # the checkpoint the chained run started from (kept as .prev) is the base run's
+    # final state: particles, contact history and controller rate; strain reset
+    with np.load(tmp_path / "runs" / up.name / "checkpoint.npz.prev") as seed:
+        for k in end:
+            if k.startswith(("state_", "model.")):
+                assert np.array_equal(seed[k], end[k]), k
+        assert seed["stress_control.scalars"][0] == end["stress_control.scalars"][0]
+        assert seed["stress_control.scalars"][2] == 0.0
+        assert seed["samples"].shape[1] == 0
+    assert any(k.startswith("model.") for k in end)     # the contact history is there
     first = read_rows(tmp_path / "runs" / up.name / "observables.csv")[0]
-    assert int(first["step"]) > steps and float(first["strain"]) < float(rows["up"]["strain"])
-    assert end["state_positions"].shape == a["state_positions"].shape
+    assert int(first["step"]) > steps and 0.0 < float(first["strain"]) < 0.5 * strain
     again = run_study([base, up], tmp_path / "runs", table, scheduler="inline",
                       progress=False)
     assert len(read_rows(table)) == 2 and again.keys() == recs.keys()

@@ -67,7 +67,8 @@ def slope(s1, g1, e1, s2, g2, e2) -> tuple[float, float, bool]:
 
 
 def points(rows) -> dict:
-    """``{(phi, branch): [point, ...]}`` sorted by stress; a point is a dict with
+    """``{(phi, branch): [point, ...]}`` sorted by stress (packings other than seed 1
+    are branches of their own, e.g. ``"fresh (seed 2)"``); a point is a dict with
     ``s`` (sigma*), ``g`` (gdot*), ``ge``, ``E`` (1 + eta_r), ``Ee``, ``f``, ``steady``,
     ``hold`` (fraction of samples within 2 % of sigma), ``dev`` (mean measured
 stress over sigma, minus 1), ``status`` and ``case``; each
@@ -75,7 +76,9 @@ stress over sigma, minus 1), ``status`` and ``case``; each
     out: dict = {}
     for r in rows:
         zc, zf = _f(r.get("z_contact")), _f(r.get("z_friction"))
-        out.setdefault((round(_f(r["phi"]), 4), r["branch"]), []).append({
+        seed = str(r.get("seed", "1") or "1")
+        br = r["branch"] if seed == "1" else f"{r['branch']} (seed {seed})"
+        out.setdefault((round(_f(r["phi"]), 4), br), []).append({
             "s": _f(r["sigma_star"]), "g": _f(r["gdot_star"]), "ge": _f(r["gdot_star_err"]),
             "E": _f(r["one_plus_eta_r"]), "Ee": _f(r["one_plus_eta_r_err"]),
             "f": zf / zc if zc > 0 else 0.0, "steady": str(r.get("steady")) == "True",
@@ -124,14 +127,14 @@ def markdown_tables(pts: dict, hyst: list) -> str:
         for p in (ps if br != "down" else ps[::-1]):
             sl = ("" if "slope" not in p else f"{p['slope']:+.2f} ± {p['slope_err']:.2f}"
                   + (" (falls beyond the errors)" if p["beyond"] else ""))
-            lines.append(f"| {phi:.2f} | {br} | {p['s']:g} | {_g(p['g'])} ± {_g(p['ge'], 2)} | "
+            lines.append(f"| {phi:g} | {br} | {p['s']:g} | {_g(p['g'])} ± {_g(p['ge'], 2)} | "
                          f"{_g(p['E'])} ± {_g(p['Ee'], 2)} | {p['f']:.2f} | "
                          f"{p['dev']:+.3f}, {_g(p['hold'], 2)} | {_g(p['strain'], 2)} | "
                          f"{'yes' if p['steady'] else 'no'} | {sl} |")
     if hyst:
         lines += ["", "| phi | sigma* | gdot* up | gdot* down | (down - up) / error |",
                   "|---|---|---|---|---|"]
-        lines += [f"| {h['phi']:.2f} | {h['sigma_star']:g} | {_g(h['gdot_star_up'])} ± "
+        lines += [f"| {h['phi']:g} | {h['sigma_star']:g} | {_g(h['gdot_star_up'])} ± "
                   f"{_g(h['err_up'], 2)} | {_g(h['gdot_star_down'])} ± {_g(h['err_down'], 2)}"
                   f" | {h['z']:+.1f} |" for h in hyst]
     return "\n".join(lines) + "\n"
@@ -152,7 +155,7 @@ def _figure(pts: dict, rate_pts: list, path: Path) -> None:
         ps = [p for p in ps if math.isfinite(p["g"])]
         m, ls = style.get(br, ("s", "-"))
         kw = dict(color=col[phi], marker=m, ls=ls, ms=5, capsize=2,
-                  label=f"phi {phi:.2f} {br} (stress control)")
+                  label=f"phi {phi:g} {br} (stress control)")
         ax1.errorbar([p["s"] for p in ps], [p["E"] for p in ps], [p["Ee"] for p in ps], **kw)
         kw.pop("label")
         ax2.errorbar([p["s"] for p in ps], [p["g"] for p in ps], [p["ge"] for p in ps], **kw)
@@ -160,7 +163,7 @@ def _figure(pts: dict, rate_pts: list, path: Path) -> None:
         rp = sorted((p for p in rate_pts if p["phi"] == phi), key=lambda p: p["s"])
         kw = dict(color=col[phi], marker="s", mfc="none", ls="none", ms=6)
         ax1.plot([p["s"] for p in rp], [p["E"] for p in rp],
-                 label=f"phi {phi:.2f} rate control", **kw)
+                 label=f"phi {phi:g} rate control", **kw)
         ax2.plot([p["s"] for p in rp], [p["g"] for p in rp], **kw)
     for ax in (ax1, ax2):
         ax.set_xscale("log")
