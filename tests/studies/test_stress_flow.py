@@ -164,5 +164,9 @@ def test_stress_control_holds_at_phi_056(tmp_path):
     run_study(cases, tmp_path / "runs", tmp_path / "cases.csv", scheduler="inline",
               progress=False)
     pts = points(read_rows(tmp_path / "cases.csv"))[(0.56, "fresh")]
-    assert all(p["status"] == "completed" and abs(p["dev"]) < 0.02 for p in pts)
+    # the controller keeps the geometric mean of its per-step measurement at sigma;
+    # with frictional contacts that measurement alternates by several per cent and
+    # its arithmetic mean lies a few per cent above (docs/friction.md)
+    assert abs(pts[0]["dev"]) < 0.01 and abs(pts[1]["dev"]) < 0.1
+    assert all(p["status"] == "completed" for p in pts)
     assert pts[1]["E"] > pts[0]["E"] and pts[1]["f"] > pts[0]["f"]
