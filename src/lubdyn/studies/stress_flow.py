@@ -21,8 +21,9 @@ study's ``GDOT``, so its time step, contact stiffness ``1e6 F_v/a`` and repulsio
 ``1e-3 F_v`` (``F_v = 6 pi eta a^2 GDOT``) and sampling carry over. The iteration
 tolerance is the default ``1e-3`` of the integrator's reference rate, which under
 stress control is the solvent's ``sigma/eta``: ``E_ref`` times looser than the
-rate-controlled study's (docs/friction.md says what that changes). The run length is given in steps for the strain the run would
-reach at ``1 + eta_r = E_ref``; the strain reached is an output.
+rate-controlled study's (docs/friction.md says what that changes). The run length
+is given in steps for the strain the run would reach at ``1 + eta_r = E_ref``; the
+strain reached is an output.
 
 Chains. A case may start from the final state of another (``after``): positions,
 velocities, Lees-Edwards offset, contact history, the controller's rate, the
@@ -34,7 +35,7 @@ run at the lowest stress) and down (from the top of the up sweep).
 ::
 
     python -m lubdyn.studies.stress_flow --runs RUN_DIR \\
-        --table docs/studies/stress_flow/cases.csv --phis 0.56 0.60 [--sweep 0.58] \\
+        --table docs/studies/stress_flow/cases.csv --phis 0.56 0.598 [--sweep 0.58] \\
         [--stresses 0.1 0.3 0.7 1.5 3 10] [--strain 1.5] [--chain-strain 1] [--inline]
     python -m lubdyn.studies.stress_flow_report docs/studies/stress_flow
 
