@@ -205,7 +205,8 @@ def write_report(d, rate_dir="docs/studies/flow_curves") -> dict:
             for p in ps:
                 w.writerow([phi, br, p["s"], f"{p['g']:.4g}", f"{p['ge']:.2g}",
                             f"{p['E']:.4g}", f"{p['Ee']:.2g}", f"{p['f']:.3f}",
-                            f"{p['dev']:.4f}", f"{p['hold']:.3f}", p["steady"], f"{p.get('slope', math.nan):.3f}",
+                            f"{p['dev']:.4f}", f"{p['hold']:.3f}", p["steady"],
+                            f"{p.get('slope', math.nan):.3f}",
                             f"{p.get('slope_err', math.nan):.3f}", p.get("beyond", ""),
                             p["case"]])
     with open(d / "hysteresis.csv", "w", newline="") as fh:
