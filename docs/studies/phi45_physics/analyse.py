@@ -1,0 +1,214 @@
+"""phi = 0.45 against experiment in the box-32 wall-bounded scene: the table and figure.
+
+Reads run folders of ``lubdyn run`` (``summary.json`` and ``observables.csv``; made by
+``run.sh`` in this folder, see ``README.md``) and writes ``results.csv`` (one row per
+run) and ``results.png`` (1 + eta_r per case against the printed-pump reference and
+Zarraga et al.'s value; eta_r against strain per run)::
+
+    python docs/studies/phi45_physics/analyse.py runs/phi45_physics/a_bm_dt2e-2 ... \
+        [--out docs/studies/phi45_physics] [--min-strain 0.5]
+
+Each run's window is found by lubdyn's steady-state test (``lubdyn.analysis.steady``,
+the same call as the run's own summary, no earlier than ``--min-strain`` or the
+scene's ``output.steady_strain``). ``steady`` is that test's verdict; where it is
+false the means are still given over the window the test found (a transient mean,
+labelled so), with the same correlation-aware errors. ``1 + eta_r`` is the relative
+viscosity (eta_r is the particle part, over the bulk shear rate, as everywhere in
+lubdyn). The ratio to the reference divides by the printed-pump value of the
+validation page (11.65 +- 0.06; its error propagated), the gap is relative to
+Zarraga et al.'s 16.28.
+
+The step test (``--step-test``): runs of one case at several dt over the same short
+strain from the same state; for each run the window means of eta_r, N1, N2 over a
+fixed strain window (``--window``, default strain 0.25 to the end), their
+correlation-aware errors (``lubdyn.analysis.series.series_stats``), the differences
+from the same case's smallest-dt run in units of the combined error, the
+Gauss-Seidel iterations per step, the smallest gaps and the CPU-s, to
+``step_test.csv``::
+
+    python docs/studies/phi45_physics/analyse.py --step-test runs/phi45_physics/*_dt*
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from lubdyn.analysis.series import series_stats
+from lubdyn.analysis.steady import steady_state
+
+#: the printed-pump, frictionless box-32 value of the validation page (1 + eta_r)
+REFERENCE = (11.65, 0.06)
+#: Zarraga, Hill and Leighton (J. Rheol. 44, 185, 2000) at phi = 0.45 (1 + eta_r)
+ZARRAGA = 16.28
+#: series averaged over the window (those missing from a run are skipped)
+COLUMNS = ("eta_r", "N1", "N2", "shear_rate_eff", "slip", "eta_r_in", "eta_r_wall",
+           "eta_r_contact", "eta_r_lubrication", "eta_r_repulsion", "z_contact",
+           "z_friction", "z_sliding", "contact_load_max", "min_gap", "min_wall_gap")
+HERE = Path(__file__).parent
+
+
+def _law_and_friction(scene: dict) -> tuple[str, float]:
+    """Pair lubrication law (with its pump form) and the contact mu (0: no contacts)."""
+    law, mu = "?", 0.0
+    for it in scene.get("interactions", []):
+        t = it.get("type")
+        if t == "lubrication":
+            law = f"ball_melrose ({it.get('pump_form', 'jeffrey_onishi')} pump)"
+        elif t == "lubrication_near_field":
+            law = "near_field"
+        elif t == "contact":
+            mu = float(it.get("mu", 1.0))
+    return law, mu
+
+
+def analyse_run(run_dir: Path, min_strain: float | None = None) -> dict:
+    """One row of ``results.csv`` for the run in ``run_dir``."""
+    run_dir = Path(run_dir)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    scene = summary.get("scene", {})
+    df = pd.read_csv(run_dir / "observables.csv")
+    if min_strain is None:
+        min_strain = scene.get("output", {}).get("steady_strain")
+    cols = [c for c in COLUMNS if c in df.columns]
+    st = steady_state(df, cols, min_strain=min_strain)
+    law, mu = _law_and_friction(scene)
+    row = {"case": run_dir.name.split("_dt")[0], "run": run_dir.name, "law": law,
+           "friction_mu": mu, "dt": float(summary["dt"]),
+           "strain": float(df["strain"].iloc[-1]), "steady": bool(st.detected),
+           "window_from": st.strain_from, "window_to": st.strain_to,
+           "effective_samples": st.n_effective,
+           "cpu_s": float(summary.get("cpu_time_s", float("nan")))}
+    for c in cols:
+        s = st.stats.get(c)
+        row[c] = s.mean if s is not None else float("nan")
+        row[c + "_err"] = s.error if s is not None else float("nan")
+    one = 1.0 + row["eta_r"]
+    row["one_plus_eta_r"], row["one_plus_eta_r_err"] = one, row["eta_r_err"]
+    ref, ref_err = REFERENCE
+    ratio = one / ref
+    row["ratio_to_printed_pump"] = ratio
+    row["ratio_err"] = ratio * np.hypot(row["eta_r_err"] / one, ref_err / ref)
+    row["gap_to_zarraga"] = one / ZARRAGA - 1.0
+    row["gap_to_zarraga_err"] = row["eta_r_err"] / ZARRAGA
+    row["gap_closed"] = (one - ref) / (ZARRAGA - ref)
+    row["message"] = st.message()
+    return row
+
+
+def analyse(run_dirs, min_strain: float | None = None) -> pd.DataFrame:
+    """The table: one row per run folder, in the order given."""
+    return pd.DataFrame([analyse_run(d, min_strain) for d in run_dirs])
+
+
+STEP_COLUMNS = ("eta_r", "N1", "N2")
+
+
+def step_test(run_dirs, window_from: float = 0.25) -> pd.DataFrame:
+    """One row per run: window means over ``strain >= window_from`` and their
+    differences from the smallest-dt run of the same case (``*_z``: in units of
+    the combined error of the two means)."""
+    rows = []
+    for d in map(Path, run_dirs):
+        summary = json.loads((d / "summary.json").read_text())
+        df = pd.read_csv(d / "observables.csv")
+        w = df[df["strain"] >= window_from]
+        row = {"case": d.name.split("_dt")[0], "run": d.name, "dt": float(summary["dt"]),
+               "strain": float(df["strain"].iloc[-1]), "window_from": window_from,
+               "samples": len(w), "status": summary.get("status"),
+               "gs_iterations_per_step": summary.get("gs_iterations_per_step"),
+               "min_gap": float(df["min_gap"].min()),
+               "min_wall_gap": float(df["min_wall_gap"].min()),
+               "cpu_s": float(summary.get("cpu_time_s", float("nan")))}
+        for c in STEP_COLUMNS:
+            st = series_stats(w[c].to_numpy())
+            row[c], row[c + "_err"] = st.mean, st.error
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    for c in STEP_COLUMNS:
+        out[c + "_diff"] = np.nan
+        out[c + "_z"] = np.nan
+    for case, grp in out.groupby("case"):
+        ref = grp.loc[grp["dt"].idxmin()]
+        for i in grp.index:
+            for c in STEP_COLUMNS:
+                diff = out.at[i, c] - ref[c]
+                out.at[i, c + "_diff"] = diff
+                comb = float(np.hypot(out.at[i, c + "_err"], ref[c + "_err"]))
+                out.at[i, c + "_z"] = diff / comb if i != ref.name and comb > 0 else 0.0
+    return out
+
+
+def figure(table: pd.DataFrame, run_dirs, path: Path) -> None:
+    """1 + eta_r per run with its error against the reference and experiment (left),
+    eta_r against strain with the detected window marked (right)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+    x = np.arange(len(table))
+    colors = ["C0" if s else "C3" for s in table["steady"]]
+    ax.errorbar(x, table["one_plus_eta_r"], yerr=table["one_plus_eta_r_err"], fmt="none",
+                ecolor="k", capsize=4)
+    ax.scatter(x, table["one_plus_eta_r"], c=colors, zorder=3)
+    ax.axhspan(REFERENCE[0] - REFERENCE[1], REFERENCE[0] + REFERENCE[1], color="0.7")
+    ax.axhline(REFERENCE[0], color="0.4", lw=1, label="printed pump, frictionless (reference)")
+    ax.axhline(ZARRAGA, color="C2", lw=1.5, ls="--", label="Zarraga et al. 2000")
+    ax.set_xticks(x, [f"{c}\ndt {d:g}" for c, d in zip(table["case"], table["dt"])],
+                  fontsize=8)
+    ax.set_ylabel("1 + eta_r (window mean)")
+    ax.set_title("phi 0.45, box 32, walls (red: not steady)", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left")
+    for d, (_, r) in zip(run_dirs, table.iterrows()):
+        df = pd.read_csv(Path(d) / "observables.csv")
+        line, = bx.plot(df["strain"], 1.0 + df["eta_r"], lw=0.6, label=r["run"])
+        bx.axvspan(r["window_from"], r["window_to"], color=line.get_color(), alpha=0.08)
+        bx.hlines(r["one_plus_eta_r"], r["window_from"], r["window_to"],
+                  color=line.get_color(), lw=2)
+    bx.axhline(ZARRAGA, color="C2", lw=1.5, ls="--")
+    bx.axhline(REFERENCE[0], color="0.4", lw=1)
+    bx.set_xlabel("strain from the developed printed-pump state")
+    bx.set_ylabel("1 + eta_r")
+    bx.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, help="run folders")
+    ap.add_argument("--out", type=Path, default=HERE, help="folder for results.csv/png")
+    ap.add_argument("--min-strain", type=float, default=None,
+                    help="earliest window start (default: the scene's steady_strain)")
+    ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--step-test", action="store_true",
+                    help="compare runs of each case at several dt (step_test.csv)")
+    ap.add_argument("--window", type=float, default=0.25,
+                    help="step test: window from this strain on")
+    a = ap.parse_args(argv)
+    a.out.mkdir(parents=True, exist_ok=True)
+    if a.step_test:
+        st = step_test(a.runs, a.window)
+        st.to_csv(a.out / "step_test.csv", index=False, float_format="%.8g")
+        print(st[["run", "status", "gs_iterations_per_step", "eta_r", "eta_r_err", "eta_r_z",
+                  "N1_z", "N2_z", "min_gap", "min_wall_gap", "cpu_s"]].to_string(index=False))
+        return 0
+    table = analyse(a.runs, a.min_strain)
+    table.to_csv(a.out / "results.csv", index=False, float_format="%.8g")
+    if not a.no_plot:
+        figure(table, a.runs, a.out / "results.png")
+    show = ["run", "steady", "strain", "window_from", "effective_samples",
+            "one_plus_eta_r", "one_plus_eta_r_err", "N1", "N2", "ratio_to_printed_pump",
+            "gap_to_zarraga", "cpu_s"]
+    print(table[show].to_string(index=False))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,97 @@
+"""The analysis script of the phi = 0.45 physics study (docs/studies/phi45_physics/
+analyse.py) on tiny fake run folders: the table's columns, the law and friction read
+from the scene, the window means against the known means of the series, the ratio
+and gap against the reference and experiment, and the step test's paired z-scores."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "docs" / "studies" / "phi45_physics" / "analyse.py"
+_spec = importlib.util.spec_from_file_location("phi45_physics_analyse", SCRIPT)
+analyse = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(analyse)
+
+
+def _fake_run(root: Path, name: str, interactions: list, eta_r: float, n: int,
+              dt: float = 2e-2, seed: int = 0, noise: float = 0.2) -> Path:
+    """A run folder with the files the script reads: white-noise series of known
+    mean (eta_r; N1 = -2, N2 = -1.5), one sample per strain 0.0053."""
+    d = root / name
+    d.mkdir()
+    rng = np.random.default_rng(seed)
+    strain = 0.0052875 * np.arange(1, n + 1)
+    df = pd.DataFrame({
+        "step": np.arange(1, n + 1) * 5, "strain": strain,
+        "eta_r": eta_r + noise * rng.standard_normal(n),
+        "N1": -2.0 + noise * rng.standard_normal(n),
+        "N2": -1.5 + noise * rng.standard_normal(n),
+        "shear_rate_eff": 0.05 + 1e-4 * rng.standard_normal(n),
+        "min_gap": 1e-4 + 1e-5 * rng.random(n), "min_wall_gap": 2e-4 + 1e-5 * rng.random(n)})
+    df.to_csv(d / "observables.csv", index=False)
+    summary = {"status": "completed", "dt": dt, "cpu_time_s": 12.5,
+               "gs_iterations_per_step": 20.0,
+               "scene": {"interactions": interactions, "output": {"steady_strain": 0.5}}}
+    (d / "summary.json").write_text(json.dumps(summary))
+    return d
+
+
+BM = [{"type": "lubrication", "pump_form": "jeffrey_onishi"}, {"type": "repulsion"}]
+NF_MU1 = [{"type": "lubrication_near_field"}, {"type": "repulsion"},
+          {"type": "contact", "mu": 1.0}, {"type": "wall_contact", "mu": 1.0}]
+
+
+def test_results_table_and_figure(tmp_path):
+    runs = [_fake_run(tmp_path, "a_bm_dt2e-2", BM, eta_r=11.0, n=3000),
+            _fake_run(tmp_path, "d_nf_mu1_dt1e-2", NF_MU1, eta_r=20.0, n=300, dt=1e-2, seed=1,
+                      noise=0.0)]
+    # a series that only rises is not steady (drift), even with many samples
+    obs = pd.read_csv(runs[1] / "observables.csv")
+    obs["eta_r"] = 20.0 + np.linspace(0.0, 4.0, len(obs)) + 0.01 * np.sin(np.arange(len(obs)))
+    obs.to_csv(runs[1] / "observables.csv", index=False)
+    out = tmp_path / "out"
+    assert analyse.main([str(r) for r in runs] + ["--out", str(out)]) == 0
+    table = pd.read_csv(out / "results.csv")
+    assert (out / "results.png").stat().st_size > 0
+    for col in ("case", "law", "friction_mu", "dt", "strain", "steady", "window_from",
+                "effective_samples", "one_plus_eta_r", "one_plus_eta_r_err", "N1", "N1_err",
+                "N2", "N2_err", "cpu_s", "ratio_to_printed_pump", "gap_to_zarraga"):
+        assert col in table, col
+    a, d = table.iloc[0], table.iloc[1]
+    assert a["case"] == "a_bm" and a["law"] == "ball_melrose (jeffrey_onishi pump)"
+    assert a["friction_mu"] == 0.0 and d["friction_mu"] == 1.0 and d["law"] == "near_field"
+    assert d["dt"] == pytest.approx(1e-2)
+    # white noise of 3000 samples is steady; its mean within 4 standard errors of 11
+    assert bool(a["steady"]) and a["window_from"] >= 0.5
+    assert abs(a["eta_r"] - 11.0) < 4 * a["eta_r_err"] and a["eta_r_err"] < 0.02
+    assert a["one_plus_eta_r"] == pytest.approx(1.0 + a["eta_r"])
+    assert a["ratio_to_printed_pump"] == pytest.approx(a["one_plus_eta_r"] / 11.65)
+    assert a["gap_to_zarraga"] == pytest.approx(a["one_plus_eta_r"] / 16.28 - 1.0)
+    assert a["gap_closed"] == pytest.approx((a["one_plus_eta_r"] - 11.65) / (16.28 - 11.65))
+    assert abs(a["N1"] + 2.0) < 4 * a["N1_err"]
+    # the drifting run is reported, with its window mean, as not steady
+    assert not bool(d["steady"]) and np.isfinite(d["one_plus_eta_r"])
+    assert "no steady state" in d["message"]
+
+
+def test_step_test_z_scores(tmp_path):
+    runs = [_fake_run(tmp_path, "a_bm_dt2e-2", BM, eta_r=11.0, n=190, seed=2),
+            _fake_run(tmp_path, "a_bm_dt1e-2", BM, eta_r=11.0, n=190, dt=1e-2, seed=3),
+            _fake_run(tmp_path, "b_nf_dt2e-2", BM, eta_r=15.0, n=190, seed=4),
+            _fake_run(tmp_path, "b_nf_dt1e-2", BM, eta_r=13.0, n=190, dt=1e-2, seed=5)]
+    out = tmp_path / "out"
+    assert analyse.main([str(r) for r in runs] + ["--step-test", "--out", str(out)]) == 0
+    st = pd.read_csv(out / "step_test.csv").set_index("run")
+    # the smallest dt of each case is its reference
+    assert st.loc["a_bm_dt1e-2", "eta_r_z"] == 0.0 and st.loc["b_nf_dt1e-2", "eta_r_z"] == 0.0
+    # same mean: within errors; a shift of 2 with errors ~0.02: far outside
+    assert abs(st.loc["a_bm_dt2e-2", "eta_r_z"]) < 4.0
+    assert st.loc["b_nf_dt2e-2", "eta_r_z"] > 20.0
+    assert st.loc["b_nf_dt2e-2", "eta_r_diff"] == pytest.approx(
+        st.loc["b_nf_dt2e-2", "eta_r"] - st.loc["b_nf_dt1e-2", "eta_r"])
+    # the window starts at strain 0.25
+    assert (st["samples"] == (0.0052875 * np.arange(1, 191) >= 0.25).sum()).all()
