@@ -95,3 +95,18 @@ def test_step_test_z_scores(tmp_path):
         st.loc["b_nf_dt2e-2", "eta_r"] - st.loc["b_nf_dt1e-2", "eta_r"])
     # the window starts at strain 0.25
     assert (st["samples"] == (0.0052875 * np.arange(1, 191) >= 0.25).sum()).all()
+
+
+def test_step_test_paired_difference(tmp_path):
+    """Two runs whose samples differ by a constant 0.1 at the same strains: the paired
+    difference is 0.1 with zero error although each series is noisy."""
+    a = _fake_run(tmp_path, "a_bm_dt2e-2", BM, eta_r=11.0, n=190, seed=6, noise=1.0)
+    b = _fake_run(tmp_path, "a_bm_dt1e-2", BM, eta_r=11.0, n=190, dt=1e-2, seed=6, noise=1.0)
+    obs = pd.read_csv(a / "observables.csv")
+    obs["eta_r"] += 0.1
+    obs.to_csv(a / "observables.csv", index=False)
+    st = analyse.step_test([a, b]).set_index("run")
+    assert st.loc["a_bm_dt2e-2", "eta_r_paired"] == pytest.approx(0.1, abs=1e-12)
+    assert st.loc["a_bm_dt2e-2", "eta_r_paired_err"] == pytest.approx(0.0, abs=1e-12)
+    assert st.loc["a_bm_dt2e-2", "eta_r_z"] < 1.0      # unpaired: hidden in the noise
+    assert np.isnan(st.loc["a_bm_dt1e-2", "eta_r_paired"])

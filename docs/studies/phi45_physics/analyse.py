@@ -22,7 +22,8 @@ The step test (``--step-test``): runs of one case at several dt over the same sh
 strain from the same state; for each run the window means of eta_r, N1, N2 over a
 fixed strain window (``--window``, default strain 0.25 to the end), their
 correlation-aware errors (``lubdyn.analysis.series.series_stats``), the differences
-from the same case's smallest-dt run in units of the combined error, the
+from the same case's smallest-dt run in units of the combined error and as the
+mean sample-by-sample difference at the same strains (paired, with its error), the
 Gauss-Seidel iterations per step, the smallest gaps and the CPU-s, to
 ``step_test.csv``::
 
@@ -111,7 +112,8 @@ STEP_COLUMNS = ("eta_r", "N1", "N2")
 def step_test(run_dirs, window_from: float = 0.25) -> pd.DataFrame:
     """One row per run: window means over ``strain >= window_from`` and their
     differences from the smallest-dt run of the same case (``*_z``: in units of
-    the combined error of the two means)."""
+    the combined error of the two means; ``*_paired``: the mean of the sample-by-sample
+    difference at the strains both runs sampled, with its own error)."""
     rows = []
     for d in map(Path, run_dirs):
         summary = json.loads((d / "summary.json").read_text())
@@ -127,19 +129,27 @@ def step_test(run_dirs, window_from: float = 0.25) -> pd.DataFrame:
         for c in STEP_COLUMNS:
             st = series_stats(w[c].to_numpy())
             row[c], row[c + "_err"] = st.mean, st.error
+        row["_window"] = w.set_index(np.round(w["strain"].to_numpy(), 6))
         rows.append(row)
     out = pd.DataFrame(rows)
+    windows = out.pop("_window")
     for c in STEP_COLUMNS:
-        out[c + "_diff"] = np.nan
-        out[c + "_z"] = np.nan
+        for k in ("_diff", "_z", "_paired", "_paired_err"):
+            out[c + k] = np.nan
     for case, grp in out.groupby("case"):
         ref = grp.loc[grp["dt"].idxmin()]
         for i in grp.index:
+            # samples at the same strains in both runs: the paired difference
+            both = windows[i].index.intersection(windows[ref.name].index)
             for c in STEP_COLUMNS:
                 diff = out.at[i, c] - ref[c]
                 out.at[i, c + "_diff"] = diff
                 comb = float(np.hypot(out.at[i, c + "_err"], ref[c + "_err"]))
                 out.at[i, c + "_z"] = diff / comb if i != ref.name and comb > 0 else 0.0
+                if i != ref.name and len(both) > 1:
+                    p = series_stats((windows[i].loc[both, c]
+                                      - windows[ref.name].loc[both, c]).to_numpy())
+                    out.at[i, c + "_paired"], out.at[i, c + "_paired_err"] = p.mean, p.error
     return out
 
 
@@ -197,7 +207,7 @@ def main(argv=None) -> int:
         st = step_test(a.runs, a.window)
         st.to_csv(a.out / "step_test.csv", index=False, float_format="%.8g")
         print(st[["run", "status", "gs_iterations_per_step", "eta_r", "eta_r_err", "eta_r_z",
-                  "N1_z", "N2_z", "min_gap", "min_wall_gap", "cpu_s"]].to_string(index=False))
+                  "N1_z", "N2_z", "eta_r_paired", "eta_r_paired_err", "min_gap", "min_wall_gap", "cpu_s"]].to_string(index=False))
         return 0
     table = analyse(a.runs, a.min_strain)
     table.to_csv(a.out / "results.csv", index=False, float_format="%.8g")
