@@ -110,3 +110,18 @@ def test_step_test_paired_difference(tmp_path):
     assert st.loc["a_bm_dt2e-2", "eta_r_paired_err"] == pytest.approx(0.0, abs=1e-12)
     assert st.loc["a_bm_dt2e-2", "eta_r_z"] < 1.0      # unpaired: hidden in the noise
     assert np.isnan(st.loc["a_bm_dt1e-2", "eta_r_paired"])
+
+
+def test_step_test_window_to(tmp_path):
+    """A longer run is compared over the shorter one's window only (window_to)."""
+    a = _fake_run(tmp_path, "c_dt1e-2", BM, eta_r=11.0, n=400, noise=0.0)
+    b = _fake_run(tmp_path, "c_dt5e-3", BM, eta_r=11.0, n=100, dt=5e-3, noise=0.0)
+    obs = pd.read_csv(a / "observables.csv")
+    obs.loc[obs["strain"] > 0.6, "eta_r"] = 30.0       # only after the common window
+    obs.to_csv(a / "observables.csv", index=False)
+    st = analyse.step_test([a, b], window_from=0.25, window_to=0.5).set_index("run")
+    assert st.loc["c_dt1e-2", "eta_r"] == pytest.approx(11.0)
+    assert st.loc["c_dt1e-2", "window_to"] <= 0.5 and st.loc["c_dt1e-2", "samples"] == \
+        st.loc["c_dt5e-3", "samples"]
+    assert analyse.step_test([a, b], window_from=0.25).set_index("run").loc[
+        "c_dt1e-2", "eta_r"] > 11.5

@@ -20,7 +20,8 @@ Zarraga et al.'s 16.28.
 
 The step test (``--step-test``): runs of one case at several dt over the same short
 strain from the same state; for each run the window means of eta_r, N1, N2 over a
-fixed strain window (``--window``, default strain 0.25 to the end), their
+fixed strain window (``--window``, default strain 0.25, to ``--window-to``,
+default the end), their
 correlation-aware errors (``lubdyn.analysis.series.series_stats``), the differences
 from the same case's smallest-dt run in units of the combined error and as the
 mean sample-by-sample difference at the same strains (paired, with its error), the
@@ -109,8 +110,10 @@ def analyse(run_dirs, min_strain: float | None = None) -> pd.DataFrame:
 STEP_COLUMNS = ("eta_r", "N1", "N2")
 
 
-def step_test(run_dirs, window_from: float = 0.25) -> pd.DataFrame:
-    """One row per run: window means over ``strain >= window_from`` and their
+def step_test(run_dirs, window_from: float = 0.25,
+              window_to: float | None = None) -> pd.DataFrame:
+    """One row per run: window means over ``window_from <= strain <= window_to``
+    (default: to the run's end) and their
     differences from the smallest-dt run of the same case (``*_z``: in units of
     the combined error of the two means; ``*_paired``: the mean of the sample-by-sample
     difference at the strains both runs sampled, with its own error)."""
@@ -118,9 +121,11 @@ def step_test(run_dirs, window_from: float = 0.25) -> pd.DataFrame:
     for d in map(Path, run_dirs):
         summary = json.loads((d / "summary.json").read_text())
         df = pd.read_csv(d / "observables.csv")
-        w = df[df["strain"] >= window_from]
+        w = df[(df["strain"] >= window_from)
+               & (df["strain"] <= (np.inf if window_to is None else window_to))]
         row = {"case": d.name.split("_dt")[0], "run": d.name, "dt": float(summary["dt"]),
                "strain": float(df["strain"].iloc[-1]), "window_from": window_from,
+               "window_to": float(w["strain"].iloc[-1]) if len(w) else float("nan"),
                "samples": len(w), "status": summary.get("status"),
                "gs_iterations_per_step": summary.get("gs_iterations_per_step"),
                "min_gap": float(df["min_gap"].min()),
@@ -201,10 +206,12 @@ def main(argv=None) -> int:
                     help="compare runs of each case at several dt (step_test.csv)")
     ap.add_argument("--window", type=float, default=0.25,
                     help="step test: window from this strain on")
+    ap.add_argument("--window-to", type=float, default=None,
+                    help="step test: window up to this strain (default: the run's end)")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     if a.step_test:
-        st = step_test(a.runs, a.window)
+        st = step_test(a.runs, a.window, a.window_to)
         st.to_csv(a.out / "step_test.csv", index=False, float_format="%.8g")
         print(st[["run", "status", "gs_iterations_per_step", "eta_r", "eta_r_err", "eta_r_z",
                   "N1_z", "N2_z", "eta_r_paired", "eta_r_paired_err", "min_gap", "min_wall_gap", "cpu_s"]].to_string(index=False))
