@@ -85,6 +85,7 @@ def test_step_test_z_scores(tmp_path):
             _fake_run(tmp_path, "b_nf_dt1e-2", BM, eta_r=13.0, n=190, dt=1e-2, seed=5)]
     out = tmp_path / "out"
     assert analyse.main([str(r) for r in runs] + ["--step-test", "--out", str(out)]) == 0
+    assert (out / "step_test.png").stat().st_size > 0
     st = pd.read_csv(out / "step_test.csv").set_index("run")
     # the smallest dt of each case is its reference
     assert st.loc["a_bm_dt1e-2", "eta_r_z"] == 0.0 and st.loc["b_nf_dt1e-2", "eta_r_z"] == 0.0

@@ -26,7 +26,7 @@ correlation-aware errors (``lubdyn.analysis.series.series_stats``), the differen
 from the same case's smallest-dt run in units of the combined error and as the
 mean sample-by-sample difference at the same strains (paired, with its error), the
 Gauss-Seidel iterations per step, the smallest gaps and the CPU-s, to
-``step_test.csv``::
+``step_test.csv`` (and ``step_test.png``, eta_r against strain per case)::
 
     python docs/studies/phi45_physics/analyse.py --step-test runs/phi45_physics/*_dt*
 """
@@ -158,6 +158,29 @@ def step_test(run_dirs, window_from: float = 0.25,
     return out
 
 
+def step_figure(table: pd.DataFrame, run_dirs, path: Path) -> None:
+    """1 + eta_r against strain of every step-test run, one panel per case."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = list(dict.fromkeys(table["case"]))
+    fig, axes = plt.subplots(1, len(cases), figsize=(4 * len(cases), 3.6), squeeze=False)
+    for ax, case in zip(axes[0], cases):
+        for d, (_, r) in zip(run_dirs, table.iterrows()):
+            if r["case"] != case:
+                continue
+            df = pd.read_csv(Path(d) / "observables.csv")
+            ax.plot(df["strain"], 1.0 + df["eta_r"], lw=0.8, label=f"dt {r['dt']:g}")
+        ax.set_title(case, fontsize=9)
+        ax.set_xlabel("strain from the start state")
+        ax.legend(fontsize=8)
+    axes[0][0].set_ylabel("1 + eta_r")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def figure(table: pd.DataFrame, run_dirs, path: Path) -> None:
     """1 + eta_r per run with its error against the reference and experiment (left),
     eta_r against strain with the detected window marked (right)."""
@@ -213,6 +236,8 @@ def main(argv=None) -> int:
     if a.step_test:
         st = step_test(a.runs, a.window, a.window_to)
         st.to_csv(a.out / "step_test.csv", index=False, float_format="%.8g")
+        if not a.no_plot:
+            step_figure(st, a.runs, a.out / "step_test.png")
         print(st[["run", "status", "gs_iterations_per_step", "eta_r", "eta_r_err", "eta_r_z",
                   "N1_z", "N2_z", "eta_r_paired", "eta_r_paired_err", "min_gap", "min_wall_gap", "cpu_s"]].to_string(index=False))
         return 0
