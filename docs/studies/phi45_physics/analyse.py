@@ -25,7 +25,9 @@ default the end), their
 correlation-aware errors (``lubdyn.analysis.series.series_stats``), the differences
 from the same case's smallest-dt run in units of the combined error and as the
 mean sample-by-sample difference at the same strains (paired, with its error), the
-Gauss-Seidel iterations per step, the smallest gaps and the CPU-s, to
+Gauss-Seidel iterations per step and the CPU-s (both of the whole run folder, whose
+end strain is ``strain``: a step-test run taken further reports the longer run),
+the smallest gaps over the window, to
 ``step_test.csv`` (and ``step_test.png``, eta_r against strain per case)::
 
     python docs/studies/phi45_physics/analyse.py --step-test runs/phi45_physics/*_dt*
@@ -128,8 +130,8 @@ def step_test(run_dirs, window_from: float = 0.25,
                "window_to": float(w["strain"].iloc[-1]) if len(w) else float("nan"),
                "samples": len(w), "status": summary.get("status"),
                "gs_iterations_per_step": summary.get("gs_iterations_per_step"),
-               "min_gap": float(df["min_gap"].min()),
-               "min_wall_gap": float(df["min_wall_gap"].min()),
+               "min_gap": float(w["min_gap"].min()),
+               "min_wall_gap": float(w["min_wall_gap"].min()),
                "cpu_s": float(summary.get("cpu_time_s", float("nan")))}
         for c in STEP_COLUMNS:
             st = series_stats(w[c].to_numpy())
@@ -229,15 +231,17 @@ def main(argv=None) -> int:
                     help="compare runs of each case at several dt (step_test.csv)")
     ap.add_argument("--window", type=float, default=0.25,
                     help="step test: window from this strain on")
+    ap.add_argument("--suffix", default="",
+                    help="step test: write step_test{SUFFIX}.csv/png")
     ap.add_argument("--window-to", type=float, default=None,
                     help="step test: window up to this strain (default: the run's end)")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     if a.step_test:
         st = step_test(a.runs, a.window, a.window_to)
-        st.to_csv(a.out / "step_test.csv", index=False, float_format="%.8g")
+        st.to_csv(a.out / f"step_test{a.suffix}.csv", index=False, float_format="%.8g")
         if not a.no_plot:
-            step_figure(st, a.runs, a.out / "step_test.png")
+            step_figure(st, a.runs, a.out / f"step_test{a.suffix}.png")
         print(st[["run", "status", "gs_iterations_per_step", "eta_r", "eta_r_err", "eta_r_z",
                   "N1_z", "N2_z", "eta_r_paired", "eta_r_paired_err", "min_gap", "min_wall_gap", "cpu_s"]].to_string(index=False))
         return 0
