@@ -126,3 +126,18 @@ def test_step_test_window_to(tmp_path):
         st.loc["c_dt5e-3", "samples"]
     assert analyse.step_test([a, b], window_from=0.25).set_index("run").loc[
         "c_dt1e-2", "eta_r"] > 11.5
+
+
+def test_step_test_reference_run(tmp_path):
+    """With a named reference, runs of different cases are compared with it."""
+    a = _fake_run(tmp_path, "c_dt1e-2", BM, eta_r=11.0, n=190, seed=7, noise=1.0)
+    b = _fake_run(tmp_path, "c_stiff_dt1e-2", BM, eta_r=11.0, n=190, seed=7, noise=1.0)
+    obs = pd.read_csv(b / "observables.csv")
+    obs["eta_r"] -= 0.5
+    obs.to_csv(b / "observables.csv", index=False)
+    st = analyse.step_test([a, b], window_from=0.0, reference="c_dt1e-2").set_index("run")
+    assert st.loc["c_stiff_dt1e-2", "eta_r_paired"] == pytest.approx(-0.5, abs=1e-12)
+    assert np.isnan(st.loc["c_dt1e-2", "eta_r_paired"])
+    # without it each is its own case's reference
+    st = analyse.step_test([a, b], window_from=0.0).set_index("run")
+    assert np.isnan(st["eta_r_paired"]).all()

@@ -113,12 +113,13 @@ STEP_COLUMNS = ("eta_r", "N1", "N2")
 
 
 def step_test(run_dirs, window_from: float = 0.25,
-              window_to: float | None = None) -> pd.DataFrame:
+              window_to: float | None = None, reference: str | None = None) -> pd.DataFrame:
     """One row per run: window means over ``window_from <= strain <= window_to``
     (default: to the run's end) and their
     differences from the smallest-dt run of the same case (``*_z``: in units of
     the combined error of the two means; ``*_paired``: the mean of the sample-by-sample
-    difference at the strains both runs sampled, with its own error)."""
+    difference at the strains both runs sampled, with its own error). With
+    ``reference`` (a run folder name) every run is compared with that run instead."""
     rows = []
     for d in map(Path, run_dirs):
         summary = json.loads((d / "summary.json").read_text())
@@ -143,8 +144,11 @@ def step_test(run_dirs, window_from: float = 0.25,
     for c in STEP_COLUMNS:
         for k in ("_diff", "_z", "_paired", "_paired_err"):
             out[c + k] = np.nan
-    for case, grp in out.groupby("case"):
-        ref = grp.loc[grp["dt"].idxmin()]
+    groups = (out.groupby("case") if reference is None
+              else [("all", out)])
+    for case, grp in groups:
+        ref = (grp.loc[grp["dt"].idxmin()] if reference is None
+               else grp[grp["run"] == reference].iloc[0])
         for i in grp.index:
             # samples at the same strains in both runs: the paired difference
             both = windows[i].index.intersection(windows[ref.name].index)
@@ -233,12 +237,14 @@ def main(argv=None) -> int:
                     help="step test: window from this strain on")
     ap.add_argument("--suffix", default="",
                     help="step test: write step_test{SUFFIX}.csv/png")
+    ap.add_argument("--reference", default=None,
+                    help="step test: compare every run with this run (folder name)")
     ap.add_argument("--window-to", type=float, default=None,
                     help="step test: window up to this strain (default: the run's end)")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     if a.step_test:
-        st = step_test(a.runs, a.window, a.window_to)
+        st = step_test(a.runs, a.window, a.window_to, a.reference)
         st.to_csv(a.out / f"step_test{a.suffix}.csv", index=False, float_format="%.8g")
         if not a.no_plot:
             step_figure(st, a.runs, a.out / f"step_test{a.suffix}.png")
