@@ -73,6 +73,10 @@ def test_results_table_and_figure(tmp_path):
     assert a["gap_to_zarraga"] == pytest.approx(a["one_plus_eta_r"] / 16.28 - 1.0)
     assert a["gap_closed"] == pytest.approx((a["one_plus_eta_r"] - 11.65) / (16.28 - 11.65))
     assert abs(a["N1"] + 2.0) < 4 * a["N1_err"]
+    # the gaps are the smallest over the window, not means
+    obs = pd.read_csv(runs[0] / "observables.csv")
+    assert a["min_gap"] == pytest.approx(obs.loc[obs["strain"] >= a["window_from"] - 1e-9,
+                                                 "min_gap"].min())
     # the drifting run is reported, with its window mean, as not steady
     assert not bool(d["steady"]) and np.isfinite(d["one_plus_eta_r"])
     assert "no steady state" in d["message"]

@@ -12,7 +12,8 @@ Each run's window is found by lubdyn's steady-state test (``lubdyn.analysis.stea
 the same call as the run's own summary, no earlier than ``--min-strain`` or the
 scene's ``output.steady_strain``). ``steady`` is that test's verdict; where it is
 false the means are still given over the window the test found (a transient mean,
-labelled so), with the same correlation-aware errors. ``1 + eta_r`` is the relative
+labelled so), with the same correlation-aware errors; ``min_gap``,
+``min_wall_gap`` and ``contact_load_max`` are the extremes over the window. ``1 + eta_r`` is the relative
 viscosity (eta_r is the particle part, over the bulk shear rate, as everywhere in
 lubdyn). The ratio to the reference divides by the printed-pump value of the
 validation page (11.65 +- 0.06; its error propagated), the gap is relative to
@@ -91,6 +92,11 @@ def analyse_run(run_dir: Path, min_strain: float | None = None) -> dict:
         s = st.stats.get(c)
         row[c] = s.mean if s is not None else float("nan")
         row[c + "_err"] = s.error if s is not None else float("nan")
+    for c in ("min_gap", "min_wall_gap", "contact_load_max"):
+        if c in cols:      # extremes over the window, not means
+            w = df[c].iloc[st.start:]
+            row[c] = float(w.max() if c == "contact_load_max" else w.min())
+            row[c + "_err"] = float("nan")
     one = 1.0 + row["eta_r"]
     row["one_plus_eta_r"], row["one_plus_eta_r_err"] = one, row["eta_r_err"]
     ref, ref_err = REFERENCE
