@@ -31,6 +31,7 @@ def _fake_run(root: Path, name: str, interactions: list, eta_r: float, n: int,
         "N1": -2.0 + noise * rng.standard_normal(n),
         "N2": -1.5 + noise * rng.standard_normal(n),
         "shear_rate_eff": 0.05 + 1e-4 * rng.standard_normal(n),
+        "slip": 0.07 + 1e-3 * rng.standard_normal(n),
         "min_gap": 1e-4 + 1e-5 * rng.random(n), "min_wall_gap": 2e-4 + 1e-5 * rng.random(n)})
     df.to_csv(d / "observables.csv", index=False)
     summary = {"status": "completed", "dt": dt, "cpu_time_s": 12.5,
@@ -145,3 +146,23 @@ def test_step_test_reference_run(tmp_path):
     # without it each is its own case's reference
     st = analyse.step_test([a, b], window_from=0.0).set_index("run")
     assert np.isnan(st["eta_r_paired"]).all()
+
+
+def test_results_markdown_and_page(tmp_path, capsys):
+    """The renderer on a fake run; the table of docs/near_field.md is what it renders
+    from the committed results.csv."""
+    run = _fake_run(tmp_path, "a_bm_dt2e-2", BM, eta_r=11.0, n=3000)
+    out = tmp_path / "out"
+    assert analyse.main([str(run), "--out", str(out), "--no-plot"]) == 0
+    capsys.readouterr()
+    assert analyse.main(["--markdown", "--out", str(out)]) == 0
+    md = capsys.readouterr().out
+    lines = md.splitlines()
+    assert lines[0].startswith("| case | dt |") and len(lines) == 3
+    row = pd.read_csv(out / "results.csv").iloc[0]
+    assert lines[2].startswith("| a: Ball–Melrose, corrected pump | 0.02 | 15.86 | yes |")
+    assert f"{100 * row['gap_to_zarraga']:+.1f} %" in lines[2]
+    root = Path(__file__).resolve().parents[2]
+    page = (root / "docs" / "near_field.md").read_text()
+    committed = root / "docs" / "studies" / "phi45_physics" / "results.csv"
+    assert analyse.results_markdown(committed) in page

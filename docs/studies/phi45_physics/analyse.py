@@ -170,6 +170,38 @@ def step_test(run_dirs, window_from: float = 0.25,
     return out
 
 
+LABELS = {"a_bm": "a: Ball–Melrose, corrected pump", "b_nf": "b: near field",
+          "c_bm_mu1": "c: corrected pump + contacts mu = 1",
+          "d_nf_mu1": "d: near field + contacts mu = 1"}
+
+
+def _pm(x: float, e: float) -> str:
+    """``x ± e`` with e to two significant digits."""
+    if not (np.isfinite(e) and e > 0):
+        return f"{x:.4g}"
+    d = max(0, -int(np.floor(np.log10(e))) + 1)
+    return f"{x:.{d}f} ± {e:.{d}f}"
+
+
+def results_markdown(csv_path: Path) -> str:
+    """The results table of docs/near_field.md, rendered from ``results.csv``."""
+    t = pd.read_csv(csv_path)
+    out = ["| case | dt | strain | steady | window (strain) | eff. samples | 1 + eta_r "
+           "| N1 | N2 | slip | CPU s | / printed pump (11.65) | against Zarraga (16.28) |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for _, r in t.iterrows():
+        out.append(
+            f"| {LABELS.get(r['case'], r['case'])} | {r['dt']:g} | {r['strain']:.2f} "
+            f"| {'yes' if r['steady'] else 'no'} "
+            f"| {r['window_from']:.2f}–{r['window_to']:.2f} | {r['effective_samples']:.1f} "
+            f"| {_pm(r['one_plus_eta_r'], r['one_plus_eta_r_err'])} "
+            f"| {_pm(r['N1'], r['N1_err'])} | {_pm(r['N2'], r['N2_err'])} "
+            f"| {r['slip']:.3f} | {r['cpu_s']:.0f} "
+            f"| {_pm(r['ratio_to_printed_pump'], r['ratio_err'])} "
+            f"| {100 * r['gap_to_zarraga']:+.1f} % |")
+    return "\n".join(out) + "\n"
+
+
 def step_figure(table: pd.DataFrame, run_dirs, path: Path) -> None:
     """1 + eta_r against strain of every step-test run, one panel per case."""
     import matplotlib
@@ -232,11 +264,13 @@ def figure(table: pd.DataFrame, run_dirs, path: Path) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", type=Path, help="run folders")
+    ap.add_argument("runs", nargs="*", type=Path, help="run folders")
     ap.add_argument("--out", type=Path, default=HERE, help="folder for results.csv/png")
     ap.add_argument("--min-strain", type=float, default=None,
                     help="earliest window start (default: the scene's steady_strain)")
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--markdown", action="store_true",
+                    help="print the results table of OUT/results.csv as markdown and stop")
     ap.add_argument("--step-test", action="store_true",
                     help="compare runs of each case at several dt (step_test.csv)")
     ap.add_argument("--window", type=float, default=0.25,
@@ -249,6 +283,11 @@ def main(argv=None) -> int:
                     help="step test: window up to this strain (default: the run's end)")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
+    if a.markdown:
+        print(results_markdown(a.out / "results.csv"), end="")
+        return 0
+    if not a.runs:
+        ap.error("give at least one run folder")
     if a.step_test:
         st = step_test(a.runs, a.window, a.window_to, a.reference)
         st.to_csv(a.out / f"step_test{a.suffix}.csv", index=False, float_format="%.8g")
