@@ -163,6 +163,11 @@ class SemiImplicit(Integrator):
         self.gap_limit = float(gap_limit)
         self.max_projections = 50
         self.limited = 0  # pair corrections made by the gap limiter (cumulative)
+        #: gap floor [length] below which an unresolved iterate gets plain passes
+        #: (set in setup: 1e-9 of the mean radius)
+        self.gap_floor = 0.0
+        self.gap_resolved = 0  # steps that needed them (velocity_solve.resolve_plain)
+        self.uncertified = 0  # projections that ran out of passes without a certificate
         self.velocity_scale = velocity_scale
         if isinstance(control, PassControl):
             self.control = control
@@ -196,6 +201,7 @@ class SemiImplicit(Integrator):
         b = model.boundary
         rate = abs(b.input_shear_rate(state.box.lengths[2])) if b is not None else 0.0
         self._iter_vscale = rate * float(state.radii.mean()) if state.n else 0.0
+        self.gap_floor = 1e-9 * (float(state.radii.mean()) if state.n else 1.0)
         self._iter_wscale = rate
         self.control.omega_floor = self.control.velocity_floor / max(float(state.radii.mean()),
                                                                       1e-300)

@@ -9,7 +9,14 @@ accelerations ``accel`` (and pair torques ``alpha``), then one Gauss-Seidel pass
 over-relaxed block Gauss-Seidel iteration of the coupled backward-Euler system,
 optionally started from the previous step's impulses
 (:mod:`lubdyn.integrators.warm_start`), until :func:`converged` (and, gap-aware,
-until the gap limiter would not act). The gap-limiter projection follows.
+until the gap limiter would not act). When the gap-aware iteration ends with the
+limiter still acting and a gap about to fall below the floor ``si.gap_floor``
+[length], plain (``omega = 1``) Gauss-Seidel passes follow (:func:`resolve_plain`):
+an over-relaxed iterate leaves each pair a velocity error of the order of the
+iteration tolerance, far larger than ``gap / dt`` at such gaps, so the limiter
+would halve the gap every step until it rounds to zero; the plain pass solves the
+pair exactly and the stiff repulsion opens the gap again. The gap-limiter
+projection follows.
 :func:`solve_lagged` repeats the solve for velocity-dependent resistances (Picard).
 
 Each returns ``(v, w, (imp, wimp, certified))``: the new velocities, the pair and
@@ -51,6 +58,7 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
     if wall_ctl is not None:
         wall_ctl.start_solve(model, v)
     for _ in range(n):
+        last_b = np.inf  # certified bound of the last dry pass that would act
         if accel is not None:
             v += h * accel
         if alpha is not None and w is not None:
@@ -88,10 +96,15 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
                     if cap == si.iterations:
                         cap = 2 * si.iterations
                         si.gap_extensions += 1
+                    last_b = b
                 else:
                     dry_bound = b  # these velocities need no projection
             if done:
                 break
+        if iterate and dry_bound is None and last_b < si.gap_floor and si.gap_aware \
+                and lim > 0.0 and (gn or wn):
+            dry_bound = resolve_plain(si, model, state, g, gn, wl, wn, coff, v, w, h,
+                                      lookahead, accumulate, imp, wimp, lim, store, wstore)
         if warm is not None:
             warm.keep(g, gn, wl, wn, store, wstore)
         if iterate and accumulate:
@@ -119,7 +132,31 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
                     bound[0] = -np.inf
                 certified = float(bound[0])
                 break
+        else:
+            si.uncertified += 1  # the passes ran out: the health check recomputes the gaps
     return v, w, (imp, wimp, certified)
+
+
+def resolve_plain(si, model, state, g, gn, wl, wn, coff, v, w, h, lookahead, accumulate,
+                  imp, wimp, lim, store, wstore):
+    """Plain Gauss-Seidel passes (``omega = 1``: each pair and wall pair solved
+    exactly, the impulses in ``store``/``wstore`` kept consistent) after an
+    over-relaxed iteration that left a gap about to close below ``si.gap_floor``;
+    at most ``si.iterations`` passes, until the gap limiter would not act or its
+    bound is above the floor. Counts the step in ``si.gap_resolved``; returns the
+    dry pass's bound when the limiter would not act, else None (the projection
+    follows). Momentum is conserved pass by pass as in the iteration."""
+    si.gap_resolved += 1
+    for _ in range(si.iterations):
+        one_pass(model, state, gn, wn, coff, v, w, h, lookahead, accumulate, imp, wimp,
+                 lim, 1.0, store, wstore)
+        si.iterations_done += 1
+        acts, b = limiter_would_act(si.dt, model, g, gn, wl, wn, v, state.inv_m, lim, coff)
+        if not acts:
+            return b
+        if b >= si.gap_floor:
+            return None
+    return None
 
 
 def converged(si, v, v_prev, w, w_prev) -> bool:
