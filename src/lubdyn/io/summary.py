@@ -120,6 +120,10 @@ def simulation_summary(sim, status: str = "completed", error: str | None = None,
                                    if sim.steps_run and
                                    hasattr(sim.integrator, "iterations_done")
                                    else None),
+        # steps whose iterate needed plain passes to keep a gap above the floor, and
+        # gap-limiter projections that ended without a certificate (this process)
+        "gap_resolved_steps": getattr(sim.integrator, "gap_resolved", None),
+        "uncertified_projections": getattr(sim.integrator, "uncertified", None),
         "steady": means,
         "steady_window": window,
         # which stress over which rate (README "Reading the outputs")
