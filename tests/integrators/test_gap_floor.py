@@ -80,3 +80,13 @@ def test_ordinary_steps_never_reach_the_floor():
     sim = _sim(_pressed_sphere(2, 5.0, gap=1e-3))
     sim.run(steps=50)
     assert sim.integrator.gap_resolved == 0 and sim.integrator.uncertified == 0
+
+
+def test_the_summary_counts_the_plain_pass_steps():
+    from lubdyn.io import simulation_summary
+
+    sim = _sim(_pressed_sphere())
+    sim.run(steps=40)
+    s = simulation_summary(sim)
+    assert s["gap_resolved_steps"] == sim.integrator.gap_resolved >= 1
+    assert s["uncertified_projections"] == sim.integrator.uncertified
