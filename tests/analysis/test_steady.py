@@ -264,6 +264,23 @@ def test_printout_names_the_rate_of_each_viscosity():
     assert "continue it to strain 12.5 with\n    lubdyn run SCENE --out o --resume --steps 13" \
         in text
     assert "eta_r =" not in text and "+-" not in text
+    assert "near contact" not in text  # nothing to say: no line
+
+
+def test_printout_reports_the_gap_floor_and_uncertified_projections():
+    """The counters of docs/stability.md's gap floor reach the printout when set."""
+    s = _summary(True)
+    s.update(gap_resolved_steps=62, uncertified_projections=1)
+    buf = io.StringIO()
+    print_summary(s, buf)
+    text = buf.getvalue()
+    assert "near contact: 62 steps needed plain Gauss-Seidel passes" in text
+    assert "1 gap-limiter projection ran out of passes" in text
+    assert text.index("near contact") < text.index("ms/step")
+    s.update(gap_resolved_steps=0, uncertified_projections=None)
+    buf = io.StringIO()
+    print_summary(s, buf)
+    assert "near contact" not in buf.getvalue()
 
 
 # ---------------------------------------------------------------------------- plot

@@ -123,6 +123,25 @@ def _steady_lines(s: dict) -> list[str]:
     return lines
 
 
+def _near_contact_line(s: dict) -> str:
+    """One line when the semi-implicit step needed its gap floor or a projection
+    ended without a certificate (``summary.json``: ``gap_resolved_steps``,
+    ``uncertified_projections``; docs/stability.md); empty otherwise."""
+    resolved = s.get("gap_resolved_steps") or 0
+    uncertified = s.get("uncertified_projections") or 0
+    if not (resolved or uncertified):
+        return ""
+    parts = []
+    if resolved:
+        parts.append(f"{resolved} step{'s' if resolved != 1 else ''} needed plain "
+                     "Gauss-Seidel passes to keep a gap above 1e-9 a")
+    if uncertified:
+        parts.append(f"{uncertified} gap-limiter projection"
+                     f"{'s' if uncertified != 1 else ''} ran out of passes (the health "
+                     "check verified the gaps)")
+    return "  near contact: " + "; ".join(parts) + " (docs/stability.md, the gap floor)"
+
+
 def print_summary(summary: dict, stream=None) -> None:
     stream = stream or sys.stdout
     s = summary
@@ -133,6 +152,9 @@ def print_summary(summary: dict, stream=None) -> None:
     ms = s.get("ms_per_step", math.nan)
     cpu = s.get("cpu_time_s")
     cpu_txt = f", CPU time {cpu:.1f} s" if isinstance(cpu, (int, float)) else ""
+    near = _near_contact_line(s)
+    if near:
+        print(near, file=stream)
     print(f"  {ms:.3g} ms/step, wall time {s['wall_time_s']:.1f} s{cpu_txt}", file=stream)
     print(f"  outputs in {s['output_dir']}/ ({', '.join(s.get('outputs', []))})", file=stream)
 
