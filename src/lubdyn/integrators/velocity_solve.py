@@ -101,8 +101,9 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
                     dry_bound = b  # these velocities need no projection
             if done:
                 break
-        if iterate and dry_bound is None and last_b < si.gap_floor and si.gap_aware \
-                and lim > 0.0 and (gn or wn):
+        # last_b is finite only after a gap-aware dry pass that would act (so only
+        # when iterating, where dry_bound is defined)
+        if last_b < si.gap_floor and dry_bound is None:
             dry_bound = resolve_plain(si, model, state, g, gn, wl, wn, coff, v, w, h,
                                       lookahead, accumulate, imp, wimp, lim, store, wstore)
         if warm is not None:

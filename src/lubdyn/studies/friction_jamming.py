@@ -135,6 +135,20 @@ def default_cases(phis=(0.50, 0.53, 0.555), mus=(0.0, 0.5, 1.0), box: float = 10
     return [Case(p, m, box, seed, strain) for p in phis for m in mus]
 
 
+def add_contact_columns(row: dict, window, df, columns) -> None:
+    """Write into ``row`` the window means of the contact observables ``columns``
+    that ``window`` has, and the run's extremes over all of ``df``: the largest
+    ``contact_load_max`` (a fraction of what the spring holds) and the smallest
+    ``min_gap`` [length]."""
+    for col in columns:
+        if col in window:
+            row[col] = float(window[col].mean())
+    if "contact_load_max" in df:
+        row["contact_load_max"] = float(df["contact_load_max"].max())
+    if "min_gap" in df:
+        row["min_gap"] = float(df["min_gap"].min())
+
+
 def _mean_err(values) -> tuple[float, float]:
     """Mean and the standard error of the means of 4 consecutive blocks."""
     import numpy as np
@@ -199,13 +213,7 @@ def collect_row(case: Case, out, error: str = "") -> dict:
         if len(df):
             half = df[df["strain"] >= 0.5 * df["strain"].max()]
             row["eta_r_last_half"], row["eta_r_last_half_err"] = _mean_err(half["eta_r"])
-            for col in ("eta_r_contact", "z_contact", "z_friction"):
-                if col in half:
-                    row[col] = float(half[col].mean())
-            if "contact_load_max" in df:
-                row["contact_load_max"] = float(df["contact_load_max"].max())
-            if "min_gap" in df:
-                row["min_gap"] = float(df["min_gap"].min())
+            add_contact_columns(row, half, df, ("eta_r_contact", "z_contact", "z_friction"))
             if row["strain"] == "":
                 row["strain"] = float(df["strain"].max())
     if row["status"] == "":

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .friction_jamming import ETA
+from .friction_jamming import ETA, add_contact_columns
 
 __all__ = ["window_rate", "collect_stress_row"]
 
@@ -93,13 +93,7 @@ def collect_stress_row(case, out, error: str = "") -> dict:
             row["stress_dev_mean"] = float(dev.mean())
             row["stress_dev_max"] = float(dev.abs().max())
             row["stress_within_2pct"] = float((dev.abs() <= 0.02).mean())
-            for col in ("z_contact", "z_friction", "z_sliding"):
-                if col in w:
-                    row[col] = float(w[col].mean())
-            if "contact_load_max" in df:
-                row["contact_load_max"] = float(df["contact_load_max"].max())
-            if "min_gap" in df:
-                row["min_gap"] = float(df["min_gap"].min())
+            add_contact_columns(row, w, df, ("z_contact", "z_friction", "z_sliding"))
     if row["status"] == "":
         row["status"] = "failed"
     return row
