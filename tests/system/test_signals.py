@@ -144,7 +144,15 @@ def test_sigterm_at_a_random_moment_then_resume(reference, tmp_path):  # noqa: F
         pytest.skip("the run finished before the signal")
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 143, (seed, stderr)
+    if proc.returncode in (0, -signal.SIGTERM):  # pragma: no cover - a very fast machine
+        # the run ended between poll() and the signal: it exited 0, or the signal
+        # reached it after its handlers were restored (killed by SIGTERM on the way
+        # out). Either way the run must be complete and equal to the reference.
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["status"] == "completed" and summary["steps"] == STEPS, (seed, stderr)
+        check_complete(out, ref)
+        pytest.skip("the run finished while the signal was being sent")
+    assert proc.returncode == 143, (seed, proc.returncode, stderr)
     assert "Traceback" not in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["stop_signal"] == "SIGTERM"
