@@ -16,9 +16,11 @@ from lubdyn.integrators.semi_implicit import SemiImplicit
 from lubdyn.integrators.warm_start import (
     ImpulseWarmStart,
     carry_pair_impulses,
+    carry_pair_impulses_parallel,
     carry_pair_impulses_reference,
     carry_wall_impulses,
     record_pair_impulses,
+    record_pair_impulses_parallel,
     seed_pair_impulses,
     seed_pair_impulses_reference,
 )
@@ -53,6 +55,11 @@ def test_carried_impulses_match_the_reference(ncol):
     assert np.array_equal(out, want)
     assert found == int(np.sum(np.any(want != 0.0, axis=1)))
     assert 0 < found < len(new)
+    for nt in (1, 2, 3, 7):  # the threaded lookup: the same records and count
+        par = np.full((len(new), ncol), np.nan)
+        assert carry_pair_impulses_parallel(nt, len(oi), oi, oj, ostore, len(ni), ni, nj,
+                                            npart, par) == found
+        assert np.array_equal(par, out)
 
 
 def test_wall_impulses_follow_particle_and_wall():
@@ -85,6 +92,11 @@ def test_seeding_matches_the_reference_and_the_record_inverts_it():
     back = np.empty((c["n"], 6))
     record_pair_impulses(c["n"], c["e"], c["r"], c["ai"], c["aj"], store, back, True)
     assert np.allclose(back, rec, rtol=1e-12, atol=1e-12)
+    for nt in (2, 3):  # per pair: bit for bit on any number of threads
+        par = np.empty((c["n"], 6))
+        record_pair_impulses_parallel(nt, c["n"], c["e"], c["r"], c["ai"], c["aj"], store,
+                                      par, True)
+        assert np.array_equal(par, back)
 
 
 def test_any_warm_start_converges_to_the_direct_backward_euler_solve():

@@ -69,11 +69,11 @@ def test_slabs_cut_a_packing_into_equal_halves_in_y():
 
 
 def test_domain_count():
-    assert domain_count(32.0, 3.0) == 1
-    assert domain_count(64.0, 3.0) == 2
-    assert domain_count(95.0, 3.0) == 2
-    assert domain_count(97.0, 3.0) == 4
-    assert domain_count(181.0, 3.0) == 4
+    assert domain_count(29.0, 3.0) == 1
+    assert domain_count(32.0, 3.0) == 2   # the paper's box: two slabs, two threads
+    assert domain_count(59.0, 3.0) == 2
+    assert domain_count(61.0, 3.0) == 4
+    assert domain_count(181.0, 3.0) == 8
     assert domain_count(1e6, 3.0) == 16  # capped
     assert domain_count(12.0, 3.0, width=0.9) == 4
     assert domain_count(12.0, 0.0) == 1

@@ -28,9 +28,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.convergence import max_abs_change, max_abs_change_parallel
 from .gap_limiter import limiter_would_act, projection_pass
 from .pass_control import relative_l2
 from .passes import one_pass
+
+#: fewest entries for which the convergence norm runs on several threads (below it,
+#: starting a parallel region costs more than the one pass over memory it splits)
+PARALLEL_NORM_MIN = 200_000
 
 
 def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None, alpha=None):
@@ -53,7 +58,11 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
     else:
         store = np.zeros((1, 9))
         wstore = np.zeros((1, 3))
-    coff = g.block_offsets if (gn and getattr(model, "threads", 1) > 1) else None
+    nt = getattr(model, "threads", 1)
+    coff = g.block_offsets if (gn and nt > 1) else None
+    if iterate:  # the previous iterate, for the convergence test (reused buffers)
+        v_prev = np.empty_like(v)
+        w_prev = None if w is None else np.empty_like(w)
     wall_ctl = getattr(model.boundary, "wall_control", None)  # stress-controlled walls
     if wall_ctl is not None:
         wall_ctl.start_solve(model, v)
@@ -68,15 +77,18 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
             wstore[:] = 0.0
         warm = si._warm if (iterate and n == 1) else None
         if warm is not None:  # start from the previous step's impulses
-            warm.seed(g, gn, wl, wn, store, wstore, v, w, inv_m, state.inv_i)
+            sched = (coff, g.n_domains, model.parallel_min_block) if coff is not None \
+                else None
+            warm.seed(g, gn, wl, wn, store, wstore, v, w, inv_m, state.inv_i, nt, sched)
         first = 0 if warm is not None else 1  # a seeded state may converge at once
         cap = si.iterations
         it = -1
         while it + 1 < cap:
             it += 1
             if iterate and it >= first:
-                v_prev = v.copy()
-                w_prev = None if w is None else w.copy()
+                np.copyto(v_prev, v)
+                if w is not None:
+                    np.copyto(w_prev, w)
             one_pass(model, state, gn, wn, coff, v, w, h, lookahead, accumulate, imp,
                      wimp, lim, relax, store, wstore)
             if wall_ctl is not None:  # the wall velocities: Gauss-Seidel unknowns
@@ -84,7 +96,7 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
             si.iterations_done += 1
             if not iterate:
                 continue
-            done = it >= first and converged(si, v, v_prev, w, w_prev)
+            done = it >= first and converged(si, v, v_prev, w, w_prev, nt)
             dry_bound = None
             if (done or it + 1 == cap) and si.gap_aware and lim > 0.0 and (gn or wn):
                 acts, b = limiter_would_act(si.dt, model, g, gn, wl, wn, v, inv_m,
@@ -107,7 +119,7 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
             dry_bound = resolve_plain(si, model, state, g, gn, wl, wn, coff, v, w, h,
                                       lookahead, accumulate, imp, wimp, lim, store, wstore)
         if warm is not None:
-            warm.keep(g, gn, wl, wn, store, wstore)
+            warm.keep(g, gn, wl, wn, store, wstore, nt)
         if iterate and accumulate:
             if gn:
                 imp += store[:, :3]
@@ -160,16 +172,27 @@ def resolve_plain(si, model, state, g, gn, wl, wn, coff, v, w, h, lookahead, acc
     return None
 
 
-def converged(si, v, v_prev, w, w_prev) -> bool:
+def largest_change(nt: int, a: np.ndarray, b: np.ndarray) -> float:
+    """``max |a - b|`` over every entry (NaN if any entry is NaN, so a blown-up
+    iterate never converges); on ``nt`` threads only for arrays of at least
+    ``PARALLEL_NORM_MIN`` entries (the same value for any ``nt``)."""
+    if a.size == 0:
+        return 0.0
+    if nt > 1 and a.size >= PARALLEL_NORM_MIN:
+        return float(max_abs_change_parallel(nt, a, b))
+    return float(max_abs_change(a, b))
+
+
+def converged(si, v, v_prev, w, w_prev, nt: int = 1) -> bool:
     """Gauss-Seidel convergence, particle by particle: the largest change of any
     velocity below ``iteration_tolerance * gdot a`` (angular: ``* gdot``); the
     relative L2 norm instead when nothing sets a velocity scale."""
     tol = si.iteration_tolerance
     vs = si._iter_vscale
     if vs > 0:
-        ok = float(np.max(np.abs(v - v_prev))) < tol * vs
+        ok = largest_change(nt, v, v_prev) < tol * vs
         if ok and w is not None:
-            ok = float(np.max(np.abs(w - w_prev))) < tol * si._iter_wscale
+            ok = largest_change(nt, w, w_prev) < tol * si._iter_wscale
         return ok
     cv = relative_l2(v, v_prev, si.control.velocity_floor)
     cw = 0.0 if w is None else relative_l2(w, w_prev, si.control.omega_floor)

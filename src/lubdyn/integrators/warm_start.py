@@ -32,6 +32,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..kernels.schedule import piece, schedule
+
 
 @nb.njit(cache=True)
 def carry_pair_impulses(n_old, old_i, old_j, old_rec, n_new, new_i, new_j, n_particles,
@@ -141,6 +143,77 @@ def seed_pair_impulses(n, pi, pj, e, r, ai, aj, rec, store, vel, omg, inv_m, inv
                 omg[j, c] += inv_i[j] * store[k, 6 + c]
 
 
+@nb.njit(parallel=True, cache=True)
+def carry_pair_impulses_parallel(nt, n_old, old_i, old_j, old_rec, n_new, new_i, new_j,
+                                 n_particles, new_rec):
+    """:func:`carry_pair_impulses` with the lookups of ``nt`` equal pieces of the new
+    pairs at once (each new record depends only on the old list: the same result
+    for any ``nt``)."""
+    head = np.full(n_particles, -1, np.int64)
+    nxt = np.empty(max(n_old, 1), np.int64)
+    for k in range(n_old):
+        i = old_i[k]
+        nxt[k] = head[i]
+        head[i] = k
+    ncol = new_rec.shape[1]
+    found = np.zeros(max(nt, 1), np.int64)
+    for t in nb.prange(nt):
+        lo, hi = piece(0, n_new, t, nt)
+        for k in range(lo, hi):
+            i = new_i[k]
+            j = new_j[k]
+            m = head[i]
+            while m >= 0 and old_j[m] != j:
+                m = nxt[m]
+            sign = 1.0
+            if m < 0:
+                sign = -1.0
+                m = head[j]
+                while m >= 0 and old_j[m] != i:
+                    m = nxt[m]
+            if m >= 0:
+                for c in range(ncol):
+                    new_rec[k, c] = sign * old_rec[m, c]
+                found[t] += 1
+            else:
+                for c in range(ncol):
+                    new_rec[k, c] = 0.0
+    return found.sum()
+
+
+@nb.njit(parallel=True, cache=True)
+def record_pair_impulses_parallel(nt, n, e, r, ai, aj, store, rec, rotation):
+    """:func:`record_pair_impulses` on ``nt`` equal pieces at once (per pair: the same
+    result for any ``nt``)."""
+    for t in nb.prange(nt):
+        lo, hi = piece(0, n, t, nt)
+        record_pair_impulses(hi - lo, e[lo:hi], r[lo:hi], ai[lo:hi], aj[lo:hi],
+                             store[lo:hi], rec[lo:hi], rotation)
+
+
+@nb.njit(parallel=True, cache=True)
+def seed_pair_impulses_parallel(nt, sched, pi, pj, e, r, ai, aj, rec, store, vel, omg,
+                                inv_m, inv_i, rotation):
+    """:func:`seed_pair_impulses` in the slab-and-colour phases of
+    :func:`~lubdyn.kernels.schedule.schedule` (``sched``: the active list's block
+    offsets, slab count and shortest parallel block): every particle receives its
+    pair impulses in list order, so the velocities are bit for bit the serial ones."""
+    offsets, ndom, min_block = sched
+    ranges, serial = schedule(offsets, ndom, min_block, nt)
+    for q in range(ranges.shape[0]):
+        if serial[q]:
+            a = ranges[q, 0, 0]
+            b = ranges[q, 0, 1]
+            seed_pair_impulses(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
+                               rec[a:b], store[a:b], vel, omg, inv_m, inv_i, rotation)
+            continue
+        for t in nb.prange(nt):
+            a = ranges[q, t, 0]
+            b = ranges[q, t, 1]
+            seed_pair_impulses(b - a, pi[a:b], pj[a:b], e[a:b], r[a:b], ai[a:b], aj[a:b],
+                               rec[a:b], store[a:b], vel, omg, inv_m, inv_i, rotation)
+
+
 def carry_pair_impulses_reference(old_i, old_j, old_rec, new_i, new_j):
     """NumPy reference of :func:`carry_pair_impulses` (a dictionary lookup)."""
     pairs = enumerate(zip(old_i, old_j, strict=True))
@@ -207,28 +280,43 @@ class ImpulseWarmStart:
         self.wstore = np.zeros((0, 3))
         self.matched = 0
 
-    def seed(self, g, gn, wl, wn, store, wstore, v, w, inv_m, inv_i) -> None:
+    def seed(self, g, gn, wl, wn, store, wstore, v, w, inv_m, inv_i, nt: int = 1,
+             sched=None) -> None:
         """Fill ``store``/``wstore`` with the carried impulses and add them to ``v``
-        (and ``w``) in place, so that the iteration starts from a consistent state."""
+        (and ``w``) in place, so that the iteration starts from a consistent state.
+
+        ``nt > 1`` with ``sched`` (the active list's ``(block_offsets, n_domains,
+        min_block)``) runs the pair kernels on ``nt`` threads, bit for bit the
+        serial result."""
         rot = w is not None
         if gn and len(self.pi):
             rec = np.empty((gn, self.rec.shape[1]))
-            self.matched = carry_pair_impulses(len(self.pi), self.pi, self.pj, self.rec,
-                                               gn, g.i, g.j, len(v), rec)
-            seed_pair_impulses(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, rec, store, v,
-                               w if rot else v, inv_m, inv_i if rot else inv_m, rot)
+            wv, im_w = (w, inv_i) if rot else (v, inv_m)
+            if nt > 1 and sched is not None:
+                self.matched = carry_pair_impulses_parallel(
+                    nt, len(self.pi), self.pi, self.pj, self.rec, gn, g.i, g.j, len(v), rec)
+                seed_pair_impulses_parallel(nt, sched, g.i, g.j, g.e, g.r, g.ai, g.aj, rec,
+                                            store, v, wv, inv_m, im_w, rot)
+            else:
+                self.matched = carry_pair_impulses(len(self.pi), self.pi, self.pj, self.rec,
+                                                   gn, g.i, g.j, len(v), rec)
+                seed_pair_impulses(gn, g.i, g.j, g.e, g.r, g.ai, g.aj, rec, store, v,
+                                   wv, inv_m, im_w, rot)
         if wn and len(self.wp):
             wstore[:wn] = carry_wall_impulses(self.wp, self.ww, self.wstore, wl.p[:wn],
                                               wl.wall[:wn], len(v))
             v[wl.p[:wn]] += inv_m[wl.p[:wn], None] * wstore[:wn]
 
-    def keep(self, g, gn, wl, wn, store, wstore) -> None:
-        """Remember this step's pairs and converged impulses."""
+    def keep(self, g, gn, wl, wn, store, wstore, nt: int = 1) -> None:
+        """Remember this step's pairs and converged impulses (the records on ``nt``
+        threads: the same values for any ``nt``)."""
         rot = store.shape[1] == 9
         self.pi = np.array(g.i[:gn]) if gn else np.zeros(0, np.int64)
         self.pj = np.array(g.j[:gn]) if gn else np.zeros(0, np.int64)
         self.rec = np.empty((gn, 6 if rot else 3))
-        if gn:
+        if gn and nt > 1:
+            record_pair_impulses_parallel(nt, gn, g.e, g.r, g.ai, g.aj, store, self.rec, rot)
+        elif gn:
             record_pair_impulses(gn, g.e, g.r, g.ai, g.aj, store, self.rec, rot)
         self.wp = np.array(wl.p[:wn]) if wn else np.zeros(0, np.int64)
         self.ww = np.array(wl.wall[:wn]) if wn else np.zeros(0, np.int64)

@@ -55,7 +55,7 @@ from ..units import Param
 MAX_DOMAINS = 16
 
 #: default narrowest slab, in units of the reach
-DEFAULT_DOMAIN_WIDTH = 8.0
+DEFAULT_DOMAIN_WIDTH = 5.0
 
 
 def domain_count(ly: float, reach: float, width: float = DEFAULT_DOMAIN_WIDTH,
@@ -66,7 +66,7 @@ def domain_count(ly: float, reach: float, width: float = DEFAULT_DOMAIN_WIDTH,
 
     Examples
     --------
-    >>> domain_count(100.0, 3.0)     # 100/4 = 25 >= 8 * 3, 100/8 = 12.5 is not
+    >>> domain_count(100.0, 3.0)     # 100/4 = 25 >= 5 * 3, 100/8 = 12.5 is not
     4
     """
     k = 1
@@ -93,8 +93,8 @@ class NeighbourFinder(abc.ABC):
     skin : extra list radius [length]; None (default): adaptive, see the module
         docstring
     rebuild_target : steps between rebuilds the adaptive skin aims at (default 100)
-    domain_width : narrowest slab of the list order [reach] (default 8; see the
-        module docstring)
+    domain_width : narrowest slab of the list order [reach] (default 5, so that
+        the paper's 32 a box at rc = 3 a has two slabs; see the module docstring)
 
     Examples
     --------
