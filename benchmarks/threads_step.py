@@ -12,13 +12,19 @@ Recorded per thread count: wall and process CPU time per step [ms] of every
 round, their medians, the wall ratio t1/t2 (the speed-up) and the CPU ratio
 (t2 CPU / t1 CPU: the extra work of the second thread, spinning included).
 
-A control measures what the machine delivers at that moment: a compute-bound
-two-piece loop (no memory traffic) on 2 threads against the same work on one.
-On a machine whose second core is busy or shared, the control falls below 2 and
-the step's ratio with it, whatever the code does: read the step's speed-up
-against the control of the same round.
+A control measures what the machine delivers at that moment: a loop bound by
+floating-point throughput (eight independent multiply-add chains, no memory
+traffic) on 2 threads against the same work on one. On a machine whose second
+core is busy, or whose two (virtual) CPUs are the two hardware threads of one
+physical core, the control falls well below 2 and the step's ratio with it,
+whatever the code does: read the step's speed-up against the control of the
+same round.
 
     python benchmarks/threads_step.py [OUT.json] [--steps 200] [--repeats 5]
+    OMP_WAIT_POLICY=ACTIVE python benchmarks/threads_step.py ...   # spinning workers
+
+lubdyn sets ``OMP_WAIT_POLICY=PASSIVE`` unless it is set (workers sleep between
+parallel regions: the safe choice on a busy machine); the JSON records the policy.
 """
 
 from __future__ import annotations
@@ -40,14 +46,29 @@ from lubdyn.scene import build_simulation, load_scene
 SCENE = Path(__file__).resolve().parents[1] / "examples" / "table3_fast.toml"
 
 
+@nb.njit(cache=True, inline="always")
+def _chain(n, t):
+    # eight independent multiply-add chains: bound by floating-point throughput
+    # (two threads on the two hardware threads of one core share these units)
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 1.0 + 1e-9 * t
+    c = 1.0 - 1e-12
+    for _ in range(n):
+        a0 = a0 * c + 1e-9
+        a1 = a1 * c + 2e-9
+        a2 = a2 * c + 3e-9
+        a3 = a3 * c + 4e-9
+        a4 = a4 * c + 5e-9
+        a5 = a5 * c + 6e-9
+        a6 = a6 * c + 7e-9
+        a7 = a7 * c + 8e-9
+    return a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7
+
+
 @nb.njit(parallel=True, cache=True)
 def _control_parallel(n):
     out = np.zeros(2)
     for t in nb.prange(2):
-        x = 0.0
-        for i in range(n):
-            x += np.sqrt(i + t + 1.0)
-        out[t] = x
+        out[t] = _chain(n, t)
     return out
 
 
@@ -55,15 +76,13 @@ def _control_parallel(n):
 def _control_serial(n):
     out = np.zeros(2)
     for t in range(2):
-        x = 0.0
-        for i in range(n):
-            x += np.sqrt(i + t + 1.0)
-        out[t] = x
+        out[t] = _chain(n, t)
     return out
 
 
 def control_ratio(n: int = 20_000_000) -> float:
-    """Serial over two-thread time of a compute-bound loop (2 on two free cores)."""
+    """Serial over two-thread time of a loop bound by floating-point throughput: 2
+    on two free cores, near 1 when the two threads share one core's units."""
     _control_parallel(10)
     _control_serial(10)
     t0 = time.perf_counter()
@@ -127,7 +146,8 @@ def main(argv=None) -> int:
         "all_identical": all(x["identical"] for x in rounds),
         "loadavg_start": load0, "loadavg_end": os.getloadavg(),
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
-                    "numba": nb.__version__, "threading_layer": nb.threading_layer()},
+                    "numba": nb.__version__, "threading_layer": nb.threading_layer(),
+                    "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY")},
     }
     Path(a.out).write_text(json.dumps(res, indent=1))
     print(f"median: 1 thread {med['wall_ms'][0]:.2f} ms/step, 2 threads "
