@@ -21,6 +21,8 @@ a step and holds every serial kernel with its parallel variant beside it:
     position updates with periodic wrapping, velocity kicks.
 ``lubdyn.kernels.neighbours``
     displacement check, list order (slabs and edge colours).
+:mod:`~lubdyn.kernels.convergence`
+    the iteration's convergence norm (largest velocity change of a pass).
 :mod:`~lubdyn.kernels.records`
     the typed records the kernels take (pairs, coefficients, bodies, walls, box,
     candidates, schedule, pass scalars, force sums): the one definition of their
