@@ -2,16 +2,19 @@
 
 The explicit tangential pair forces of the ``pair_kick`` laws become per-particle
 force and torque kicks, applied with the body forces before each pass
-(``V += h F/m``, ``w += h T/I``), so the pass kernels are unchanged. After the
-solve, sticking contacts whose tangential force at the solved velocities would
-exceed the Coulomb limit are switched to sliding and the step is solved again
-(the resistances and kicks refreshed); contacts only ever switch from sticking to
-sliding within a step, so this ends, after at most ``MAX_SLIP_ROUNDS`` rounds.
+(``V += h F/m``, ``w += h T/I``), so the pass kernels are unchanged. After each
+solve the contact laws compare every contact with the Coulomb return map at the
+solved velocities (:mod:`lubdyn.interactions.contact_slip`): sticking contacts whose
+force would leave the cone slide, sliding ones whose trial force falls short of the
+bound along their friction force stick again, and the step is solved again (the
+resistances and kicks refreshed) while any change. Re-sticking is allowed in the
+first ``RESTICK_ROUNDS`` rounds of a step, then contacts only switch from sticking
+to sliding, so this ends, after at most ``MAX_SLIP_ROUNDS`` rounds.
 """
 
 from __future__ import annotations
 
-#: largest number of re-solves of one step for contacts that start to slide
+#: largest number of re-solves of one step for contacts that change state
 MAX_SLIP_ROUNDS = 20
 
 
@@ -32,7 +35,7 @@ def contact_kicks(model, state, accel):
 
 def solve_slip(model, state, control, run, stiffness, kicks, accel, res, spent, checked,
                lookahead):
-    """Re-solve while contacts switch to sliding; returns the final (res, spent,
+    """Re-solve while contacts switch between sticking and sliding; returns the final (res, spent,
     checked) with the sweeps of every round counted."""
     if lookahead <= 0.0:
         return res, spent, checked

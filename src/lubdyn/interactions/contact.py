@@ -32,11 +32,13 @@ is a ``pair_force`` with stiffness ``k_n`` (implicit through the integrator's
 lookahead), the dashpots add to ``squeeze`` and ``shear``, and the tangential spring
 is backward Euler, ``F_t = -k_t (xi + h u')``: it adds ``k_t h`` to ``shear``
 (``h`` the lookahead, ``dt``) and an explicit ``pair_kick`` ``-k_t xi`` (a sliding
-contact: its Coulomb force and no implicit part). After the solve the integrator
-switches the sticking contacts whose force would leave the Coulomb cone to sliding
-and solves again (they never switch back within a step), then the stretches are
-advanced with the converged velocities and stored by particle pair
-(:mod:`lubdyn.interactions.contact_history`).
+contact: its Coulomb force and no implicit part). After each solve the contacts
+are compared with the Coulomb return map at the solved velocities
+(:mod:`lubdyn.interactions.contact_slip`): sticking ones whose force would leave
+the cone slide, sliding ones whose trial force no longer reaches the bound along
+their friction force stick again, and the step is solved again while any change.
+Then the stretches are advanced with the converged velocities and stored by
+particle pair (:mod:`lubdyn.interactions.contact_history`).
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ from .contact_kernels import (
 )
 from .contact_params import CAPS, ContactParameters
 from .contact_rolling import RollingFriction
+from .contact_slip import RESTICK_ROUNDS, advance, switch
 
 __all__ = ["CAPS", "FrictionalContact"]
 
@@ -78,6 +81,7 @@ class _StepContacts:
         self.xi = np.zeros((0, 3))     # spring stretch, pair orientation [length]
         self.slide_force = np.zeros((0, 3))
         self.lookahead = 0.0
+        self.rounds = 0                # solves of this step checked by update_slip
         self.n_particles = 0
         self.record = None             # the last step's contact forces (observables)
 
@@ -176,6 +180,7 @@ class FrictionalContact(ContactParameters):
         now.slide = np.zeros(len(k), bool)
         now.slide_force = np.zeros((len(k), 3))
         now.lookahead = float(lookahead)
+        now.rounds = 0
         now.n_particles = state.n
         xi, slide = self.history.match(pairs.i[k], pairs.j[k], state.n)
         xi[~now.fric] = 0.0
@@ -239,25 +244,24 @@ class FrictionalContact(ContactParameters):
         return -self.k_t * (now.xi + now.lookahead * ut) - self.gamma_t * ut
 
     def update_slip(self, pairs, state, vel, omg) -> int:
-        """Switch the sticking contacts whose tangential force at the solved
-        velocities exceeds the Coulomb bound to sliding (force at the bound along it); return
-        how many switched (the integrator then solves again)."""
+        """One round of the Coulomb return map at the solved velocities
+        (:func:`lubdyn.interactions.contact_slip.switch`): sticking contacts whose
+        trial force leaves the cone slide along it, sliding contacts whose trial
+        force falls short of the bound along their friction force stick again (in
+        the first ``RESTICK_ROUNDS`` rounds of the step). Returns how many changed
+        (the integrator then solves again)."""
         now = self._now
+        now.rounds += 1
+        restick = now.rounds <= RESTICK_ROUNDS
         rolled = 0
         if self.rolling is not None:
-            rolled = self.rolling.update_roll(pairs, now.k, omg, now.lookahead)
-        cand = now.fric & ~now.slide
-        if not np.any(cand):
+            rolled = self.rolling.update_roll(pairs, now.k, omg, now.lookahead, restick)
+        if not np.any(now.fric):
             return rolled
         _, ut = self._velocities(pairs, vel, omg)
-        ft = self._stick_force(ut)
-        mag = np.linalg.norm(ft, axis=1)
-        limit = now.limit
-        over = cand & (mag > limit * (1.0 + 1e-12))
-        if np.any(over):
-            now.slide[over] = True
-            now.slide_force[over] = ft[over] * (limit[over] / mag[over])[:, None]
-        return int(over.sum()) + rolled
+        changed = switch(self._stick_force(ut), now.fric, now.slide, now.slide_force,
+                         now.limit, restick)
+        return changed + rolled
 
     def advance_history(self, pairs, state, vel, omg, dt: float) -> None:
         """Advance the stretches over the step with the solved velocities (sticking:
@@ -272,15 +276,17 @@ class FrictionalContact(ContactParameters):
         ft = np.zeros((len(k), 3))
         ft[stick] = self._stick_force(ut)[stick]
         ft[sl] = now.slide_force[sl]
-        xi = np.zeros((len(k), 3))
-        xi[stick] = now.xi[stick] + dt * ut[stick]
-        # sliding: the trial stretch from the Coulomb stretch; inside the cone the
-        # contact sticks again next step, outside it goes on sliding along the trial
-        xi[sl] = -now.slide_force[sl] / self.k_t + dt * ut[sl]
-        trial = np.linalg.norm(self.k_t * xi + self.gamma_t * ut, axis=1)
         limit = now.limit
-        next_slide = sl & (trial > limit)
-        xi = cap_to_cone(xi, limit / self.k_t)
+        if now.lookahead > 0.0:  # semi-implicit: the return map at the final velocities
+            xi, next_slide = advance(now.xi + dt * ut, self._stick_force(ut), self.k_t,
+                                     now.fric, now.slide, now.slide_force, limit)
+        else:  # explicit integrators: the forward trial from the Coulomb stretch
+            xi = np.zeros((len(k), 3))
+            xi[stick] = now.xi[stick] + dt * ut[stick]
+            xi[sl] = -now.slide_force[sl] / self.k_t + dt * ut[sl]
+            trial = np.linalg.norm(self.k_t * xi + self.gamma_t * ut, axis=1)
+            next_slide = sl & (trial > limit)
+            xi = cap_to_cone(xi, limit / self.k_t)
         fnormal = now.fn - (self.kn * now.lookahead + self.gamma_n) * vn
         e = pairs.e[k]
         i, j = pairs.i[k].copy(), pairs.j[k].copy()

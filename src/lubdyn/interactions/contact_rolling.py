@@ -23,8 +23,10 @@ for dense suspensions by Singh, Ness, Seto, de Pablo and Jaeger (Phys. Rev. Lett
 In the semi-implicit step the spring is backward Euler, ``T_i = -k_r a_e^2 (theta
 + h W')``: ``k_r a_e^2 h`` adds to the ``pump`` resistance (which resists exactly
 ``(1 - ee)(w_i - w_j)`` with equal and opposite torques) and ``-k_r a_e^2 theta``
-is an explicit torque kick; after the solve, contacts whose torque would exceed the
-cap switch to rolling (no implicit part) and the step is solved again.
+is an explicit torque kick; after each solve the springs are compared with the
+return map at the solved spins (:mod:`lubdyn.interactions.contact_slip`: those whose
+torque would exceed the cap roll, rolling ones whose slip no longer runs against
+their torque stick again) and the step is solved again while any change.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ import numpy as np
 
 from .contact_history import ContactHistory
 from .contact_kernels import cap_to_cone, project_tangential
+from .contact_slip import advance as return_map_advance
+from .contact_slip import switch
 
 
 class RollingState:
@@ -97,21 +101,17 @@ class RollingFriction:
         dw = omg[pairs.i[k]] - omg[pairs.j[k]]
         return dw - np.einsum("ca,ca->c", dw, e)[:, None] * e
 
-    def update_roll(self, pairs, k, omg, lookahead: float) -> int:
-        """Switch the sticking rolling springs whose torque at the solved spins would
-        exceed the cap to rolling; return how many switched."""
+    def update_roll(self, pairs, k, omg, lookahead: float, restick: bool = True) -> int:
+        """One round of the return map (:func:`lubdyn.interactions.contact_slip.switch`)
+        at the solved spins: sticking rolling springs whose torque would exceed the
+        cap roll, rolling ones whose trial torque falls short of the cap along their
+        torque stick again (if ``restick``); return how many changed."""
         now = self.now
-        cand = now.on & ~now.roll
-        if omg is None or not np.any(cand):
+        if omg is None or not np.any(now.on):
             return 0
         w = self.rolling_velocity(pairs, k, omg)
         t = -now.stiff[:, None] * (now.theta + lookahead * w)
-        mag = np.linalg.norm(t, axis=1)
-        over = cand & (mag > now.limit * (1.0 + 1e-12))
-        if np.any(over):
-            now.roll[over] = True
-            now.roll_torque[over] = t[over] * (now.limit[over] / mag[over])[:, None]
-        return int(over.sum())
+        return switch(t, now.on, now.roll, now.roll_torque, now.limit, restick)
 
     def advance(self, pairs, k, omg, lookahead: float, dt: float, n_particles: int) -> None:
         """Advance the angles with the solved spins and store them by pair; keep the
@@ -126,12 +126,17 @@ class RollingFriction:
         torque[stick] = (-now.stiff[:, None] * (now.theta + lookahead * w))[stick]
         torque[r] = now.roll_torque[r]
         now.torque = torque
-        theta = np.zeros((m, 3))
-        theta[stick] = now.theta[stick] + dt * w[stick]
         stiff = np.where(now.stiff > 0, now.stiff, 1.0)
-        theta[r] = -now.roll_torque[r] / stiff[r, None] + dt * w[r]
-        next_roll = r & (np.linalg.norm(stiff[:, None] * theta, axis=1) > now.limit)
-        theta = cap_to_cone(theta, now.limit / stiff)
+        if lookahead > 0.0:  # semi-implicit: the return map at the final spins
+            trial = -now.stiff[:, None] * (now.theta + lookahead * w)
+            theta, next_roll = return_map_advance(now.theta + dt * w, trial, stiff, now.on,
+                                                  now.roll, now.roll_torque, now.limit)
+        else:  # explicit integrators: the forward trial from the capped angle
+            theta = np.zeros((m, 3))
+            theta[stick] = now.theta[stick] + dt * w[stick]
+            theta[r] = -now.roll_torque[r] / stiff[r, None] + dt * w[r]
+            next_roll = r & (np.linalg.norm(stiff[:, None] * theta, axis=1) > now.limit)
+            theta = cap_to_cone(theta, now.limit / stiff)
         keep = now.on
         self.history.store(pairs.i[k][keep], pairs.j[k][keep], theta[keep], n_particles,
                            next_roll[keep])

@@ -43,6 +43,7 @@ from .base import PAIR_KICK, WALL_FORCE, WALL_RESISTANCE
 from .contact_history import ContactHistory
 from .contact_kernels import cap_to_cone
 from .contact_params import ContactParameters
+from .contact_slip import RESTICK_ROUNDS, advance, switch
 
 
 class _WallStep:
@@ -62,6 +63,7 @@ class _WallStep:
         self.slide_force = np.zeros((0, 3))
         self.urot0 = np.zeros((0, 3))    # rotational slip velocity at the start spins
         self.lookahead = 0.0
+        self.rounds = 0                  # solves of this step checked by update_slip
         self.vwall = np.zeros((2, 3))    # the model's wall velocities (a reference)
         self.wres = None                 # the model's wall resistances (a reference)
         self.record = None
@@ -214,23 +216,23 @@ class WallContact(ContactParameters):
         return -self.k_t * (now.xi + now.lookahead * u) - self.gamma_t * u
 
     def update_slip(self, pairs, state, vel, omg) -> int:
-        """Switch the sticking wall contacts whose force at the solved velocities
-        exceeds the Coulomb bound to sliding; return how many switched."""
+        """One round of the Coulomb return map at the solved velocities, as for
+        pairs (:func:`lubdyn.interactions.contact_slip.switch`); return how many
+        wall contacts changed between sticking and sliding."""
         now = self._now
-        cand = now.fric & ~now.slide
-        if not np.any(cand):
+        now.rounds += 1
+        if not np.any(now.fric):
             return 0
-        ft = self._stick_force(self._slip(vel, omg))
-        mag = np.linalg.norm(ft, axis=1)
-        over = cand & (mag > now.limit * (1.0 + 1e-12))
-        if np.any(over):
-            now.slide[over] = True
-            now.slide_force[over] = ft[over] * (now.limit[over] / mag[over])[:, None]
-            # a sliding contact has no implicit part: take it out of the wall
-            # resistances the re-solve uses (the model refreshes only the pair ones)
-            if now.wres is not None and now.lookahead:
-                np.subtract.at(now.wres.tangential, now.k[over], self.k_t * now.lookahead)
-        return int(over.sum())
+        before = now.slide.copy()
+        changed = switch(self._stick_force(self._slip(vel, omg)), now.fric, now.slide,
+                         now.slide_force, now.limit, now.rounds <= RESTICK_ROUNDS)
+        if changed and now.wres is not None and now.lookahead:
+            # only a sticking contact has the implicit part: move it in or out of the
+            # wall resistances the re-solve uses (the model refreshes only the pair ones)
+            went, back = now.slide & ~before, before & ~now.slide
+            np.subtract.at(now.wres.tangential, now.k[went], self.k_t * now.lookahead)
+            np.add.at(now.wres.tangential, now.k[back], self.k_t * now.lookahead)
+        return changed
 
     def advance_history(self, pairs, state, vel, omg, dt: float) -> None:
         """Advance and store the stretches, add the torque of the implicit tangential
@@ -250,12 +252,16 @@ class WallContact(ContactParameters):
             implicit = -g[:, None] * vt
             tq = -now.a[:, None] * np.cross(now.n, implicit)
             np.add.at(omg, now.p, dt * tq * state.inv_i[now.p][:, None])
-        xi = np.zeros((m, 3))
-        xi[stick] = now.xi[stick] + dt * u[stick]
-        xi[sl] = -now.slide_force[sl] / self.k_t + dt * u[sl]
-        trial = np.linalg.norm(self.k_t * xi + self.gamma_t * u, axis=1)
-        next_slide = sl & (trial > now.limit)
-        xi = cap_to_cone(xi, now.limit / self.k_t)
+        if now.lookahead > 0.0:  # semi-implicit: the return map at the final velocities
+            xi, next_slide = advance(now.xi + dt * u, self._stick_force(u), self.k_t,
+                                     now.fric, now.slide, now.slide_force, now.limit)
+        else:  # explicit integrators: the forward trial from the Coulomb stretch
+            xi = np.zeros((m, 3))
+            xi[stick] = now.xi[stick] + dt * u[stick]
+            xi[sl] = -now.slide_force[sl] / self.k_t + dt * u[sl]
+            trial = np.linalg.norm(self.k_t * xi + self.gamma_t * u, axis=1)
+            next_slide = sl & (trial > now.limit)
+            xi = cap_to_cone(xi, now.limit / self.k_t)
         keep = now.fric
         self.history.store(now.wall[keep], now.p[keep] + 2, xi[keep], state.n + 2,
                            next_slide[keep])
