@@ -59,18 +59,25 @@ def test_sliding_spring_sticks_again_when_its_trial_falls_short_along_its_force(
     assert one([0.7, 0.0, 0.0], True, [1.0, 0, 0], restick=False)[:2] == (0, True)
 
 
-def test_a_round_that_changes_something_turns_the_sliders_to_their_trial():
+def test_sliders_keep_their_direction_and_stick_again_once_per_step():
     trial = np.array([[2.0, 2.0, 0.0], [5.0, 0.0, 0.0], [0.1, 0.0, 0.0]])
     slide = np.array([True, False, False])
     force = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
     limit = np.ones(3)
     assert switch(trial, np.ones(3, bool), slide, force, limit, True) == 1
     np.testing.assert_array_equal(slide, [True, True, False])
-    np.testing.assert_allclose(force[0], [2 ** -0.5, 2 ** -0.5, 0.0])
+    np.testing.assert_array_equal(force[0], [1.0, 0.0, 0.0])
     np.testing.assert_allclose(force[1], [1.0, 0.0, 0.0])
     # inactive springs (no friction) never change
     slide = np.zeros(3, bool)
     assert switch(trial, np.zeros(3, bool), slide, np.zeros((3, 3)), limit, True) == 0
+    # a spring that stuck again in this step does not a second time: it slides on
+    restuck = np.zeros(1, bool)
+    s, f = np.array([True]), np.array([[1.0, 0.0, 0.0]])
+    args = (np.array([True]), s, f, np.ones(1), True, restuck)
+    assert switch(np.array([[0.5, 0.0, 0.0]]), *args) == 1 and not s[0] and restuck[0]
+    assert switch(np.array([[2.0, 0.0, 0.0]]), *args) == 1 and s[0]
+    assert switch(np.array([[0.5, 0.0, 0.0]]), *args) == 0 and s[0]
 
 
 def test_advance_is_the_return_map_of_the_final_velocities():

@@ -78,6 +78,7 @@ class _StepContacts:
         self.fric = np.zeros(0, bool)  # friction acts (mu > 0 and F_n > f_cl)
         self.limit = np.zeros(0)       # Coulomb bound on |F_t| [force]
         self.slide = np.zeros(0, bool)
+        self.restuck = np.zeros(0, bool)  # stuck again in this step (once at most)
         self.xi = np.zeros((0, 3))     # spring stretch, pair orientation [length]
         self.slide_force = np.zeros((0, 3))
         self.lookahead = 0.0
@@ -178,6 +179,7 @@ class FrictionalContact(ContactParameters):
         now.fric = (now.fn > self.f_cl) & (self.mu > 0.0)
         now.limit = self.coulomb_limit(now.fn)
         now.slide = np.zeros(len(k), bool)
+        now.restuck = np.zeros(len(k), bool)
         now.slide_force = np.zeros((len(k), 3))
         now.lookahead = float(lookahead)
         now.rounds = 0
@@ -260,7 +262,7 @@ class FrictionalContact(ContactParameters):
             return rolled
         _, ut = self._velocities(pairs, vel, omg)
         changed = switch(self._stick_force(ut), now.fric, now.slide, now.slide_force,
-                         now.limit, restick)
+                         now.limit, restick, now.restuck)
         return changed + rolled
 
     def advance_history(self, pairs, state, vel, omg, dt: float) -> None:

@@ -46,6 +46,7 @@ class RollingState:
         self.on = np.zeros(0, bool)       # rolling resistance acts (frictional contact)
         self.theta = np.zeros((0, 3))     # rolling angle, pair orientation [rad]
         self.roll = np.zeros(0, bool)     # rolls at the cap
+        self.restuck = np.zeros(0, bool)  # stuck again in this step (once at most)
         self.roll_torque = np.zeros((0, 3))
         self.limit = np.zeros(0)          # torque cap mu_r L a_e [torque]
         self.stiff = np.zeros(0)          # k_r a_e^2 [torque/rad]
@@ -76,6 +77,7 @@ class RollingFriction:
         now.theta = cap_to_cone(theta, now.limit / now.stiff)
         norm = np.linalg.norm(now.theta, axis=1)
         now.roll = roll & now.on & (norm > 0.0)
+        now.restuck = np.zeros(len(k), bool)
         now.roll_torque = np.zeros((len(k), 3))
         r = now.roll
         now.roll_torque[r] = -now.theta[r] * (now.limit[r] / norm[r])[:, None]
@@ -111,7 +113,7 @@ class RollingFriction:
             return 0
         w = self.rolling_velocity(pairs, k, omg)
         t = -now.stiff[:, None] * (now.theta + lookahead * w)
-        return switch(t, now.on, now.roll, now.roll_torque, now.limit, restick)
+        return switch(t, now.on, now.roll, now.roll_torque, now.limit, restick, now.restuck)
 
     def advance(self, pairs, k, omg, lookahead: float, dt: float, n_particles: int) -> None:
         """Advance the angles with the solved spins and store them by pair; keep the

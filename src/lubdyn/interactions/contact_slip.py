@@ -27,14 +27,20 @@ velocities and the step is solved again while any changes:
   ``-k h u'`` of the *sliding* velocity carries ``|F_tr|`` beyond ``L`` whatever
   the direction of ``u'`` (a reversed or sideways slip), and a contact that once
   slid would slide for ever, back and forth;
-* the springs that go on sliding take the direction of their trial force (the
-  return map's direction) whenever the step is solved again.
+* a spring that goes on sliding keeps the direction it has in this step (that of
+  its stretch at the start, or of its trial force when it started to slide); the
+  return map's direction at the final velocities is the one it starts the next
+  step with (below). Turning the sliders to their trial at every re-solve made
+  the rounds churn (at phi = 0.56, three times the solves) for no gain.
 
 For a single spring the two tests are exact complements (``|F_stick| <= L`` of the
 sticking solve if and only if ``F_tr . f < L`` of the sliding one), so the map
-settles in one extra solve. Coupled springs may need more; re-sticking is allowed
-in the first ``RESTICK_ROUNDS`` rounds, after which springs only switch from
-sticking to sliding (as the earlier one-way scheme did), so the rounds end.
+settles in one extra solve. Coupled springs may need more, and a spring can be
+pushed back and forth by its neighbours' switches: each spring may stick again
+once per step, and only in the first ``RESTICK_ROUNDS`` rounds; after that it
+only switches from sticking to sliding (as the earlier one-way scheme did), so
+the rounds end (at most three switches per spring; in the dense Lees-Edwards box
+at phi = 0.56 about 4-5 solves per step).
 
 At the end of the step the stretch is the return map at the final velocities:
 sticking ``xi + h u'`` (cut back to the cone), sliding the stretch of the bound
@@ -57,16 +63,18 @@ def _norm(v):
     return np.sqrt(np.einsum("ca,ca->c", v, v))
 
 
-def switch(trial, active, slide, slide_force, limit, restick: bool) -> int:
+def switch(trial, active, slide, slide_force, limit, restick: bool, restuck=None) -> int:
     """One round of the return map at the solved velocities.
 
     ``trial`` (m, 3): the trial force of each spring at the velocities just solved
     [force]; ``active`` (m,) bool: friction acts; ``slide`` (m,) bool and
     ``slide_force`` (m, 3) [force]: the state the solve used, updated in place;
-    ``limit`` (m,): the bound L [force]; ``restick``: sliding springs may stick.
+    ``limit`` (m,): the bound L [force]; ``restick``: sliding springs may stick;
+    ``restuck`` (m,) bool or None: the springs that already stuck again in this
+    step (updated in place); each may do so once per step, so that a spring that
+    is pushed back and forth by its neighbours' switches ends sliding.
     Returns how many springs changed state (0: the solve is consistent, nothing is
-    touched). When some changed, the springs that go on sliding also take the
-    direction of their trial force."""
+    touched). A spring that goes on sliding keeps its direction for the step."""
     if not len(limit):
         return 0
     mag = _norm(trial)
@@ -77,10 +85,13 @@ def switch(trial, active, slide, slide_force, limit, restick: bool) -> int:
         safe = np.where(limit > 0.0, limit, 1.0)
         along = np.einsum("ca,ca->c", trial, slide_force) / safe
         back = active & slide & (along < limit * (1.0 - MARGIN))
+        if restuck is not None:
+            back &= ~restuck
+            restuck |= back
     changed = int(over.sum() + back.sum())
     if not changed:
         return 0
-    go = (over | (active & slide & ~back)) & (mag > 0.0)
+    go = over & (mag > 0.0)
     slide_force[go] = trial[go] * (limit[go] / mag[go])[:, None]
     slide[over] = True
     slide[back] = False

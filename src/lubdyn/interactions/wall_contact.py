@@ -59,6 +59,7 @@ class _WallStep:
         self.limit = np.zeros(0)
         self.fric = np.zeros(0, bool)
         self.slide = np.zeros(0, bool)
+        self.restuck = np.zeros(0, bool)  # stuck again in this step (once at most)
         self.xi = np.zeros((0, 3))
         self.slide_force = np.zeros((0, 3))
         self.urot0 = np.zeros((0, 3))    # rotational slip velocity at the start spins
@@ -157,6 +158,7 @@ class WallContact(ContactParameters):
         now.xi = cap_to_cone(xi, now.limit / self.k_t)
         norm = np.linalg.norm(now.xi, axis=1)
         now.slide = slide & now.fric & (norm > 0.0)
+        now.restuck = np.zeros(len(k), bool)
         now.slide_force = np.zeros((len(k), 3))
         sl = now.slide
         now.slide_force[sl] = -now.xi[sl] * (now.limit[sl] / norm[sl])[:, None]
@@ -225,7 +227,8 @@ class WallContact(ContactParameters):
             return 0
         before = now.slide.copy()
         changed = switch(self._stick_force(self._slip(vel, omg)), now.fric, now.slide,
-                         now.slide_force, now.limit, now.rounds <= RESTICK_ROUNDS)
+                         now.slide_force, now.limit, now.rounds <= RESTICK_ROUNDS,
+                         now.restuck)
         if changed and now.wres is not None and now.lookahead:
             # only a sticking contact has the implicit part: move it in or out of the
             # wall resistances the re-solve uses (the model refreshes only the pair ones)
