@@ -190,3 +190,18 @@ def test_a_reversed_load_above_the_bound_slides_the_other_way_at_mu_fn(build):
     # along the (reversed) load, against the slip
     assert np.dot(ft[-1], exact) > 0.9999 * np.linalg.norm(ft[-1]) * np.linalg.norm(exact)
     assert np.dot(dx, exact) < 0 and np.dot(f0, exact) < 0
+
+
+def test_the_resume_and_threads_scene_sticks_contacts_again_within_steps():
+    """The frictional scene of tests/system/test_friction_scene.py (bit-identical
+    resume, two threads equal to one) re-sticks sliding contacts within its steps,
+    so those tests hold the return map's rounds to bit identity."""
+    from test_friction_scene import frictional_scene
+
+    from lubdyn.scene import build_simulation, load_scene
+
+    sim = build_simulation(load_scene(frictional_scene()))
+    law = sim.model.kick_laws[0]
+    restuck = []
+    sim.run(steps=30, callbacks=[lambda s: restuck.append(int(law._now.restuck.sum()))])
+    assert sum(restuck) > 10
