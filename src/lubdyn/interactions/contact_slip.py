@@ -33,9 +33,9 @@ velocities and the step is solved again while any changes:
   step with (below). Turning the sliders to their trial at every re-solve made
   the rounds churn (at phi = 0.56, three times the solves) for no gain.
 
-For a single spring the two tests are exact complements (``|F_stick| <= L`` of the
-sticking solve if and only if ``F_tr . f < L`` of the sliding one), so the map
-settles in one extra solve. Coupled springs may need more, and a spring can be
+For a single spring loaded along its force the two tests are exact complements
+(``|F_stick| <= L`` of the sticking solve if and only if ``F_tr . f < L`` of the
+sliding one), so the map settles in one extra solve. Coupled springs may need more, and a spring can be
 pushed back and forth by its neighbours' switches: each spring may stick again
 once per step, and only in the first ``RESTICK_ROUNDS`` rounds; after that it
 only switches from sticking to sliding (as the earlier one-way scheme did), so
