@@ -15,6 +15,7 @@ import pytest
 from lubdyn import Box, State
 from lubdyn.integrators import SemiImplicit
 from lubdyn.interactions import BODY_FORCE, BallMelroseLubrication, Interaction, WallLubrication
+from lubdyn.interactions.base import PAIR_KICK
 from lubdyn.interactions.contact import FrictionalContact
 from lubdyn.interactions.contact_slip import advance, switch
 from lubdyn.interactions.wall_contact import WallContact
@@ -205,3 +206,73 @@ def test_the_resume_and_threads_scene_sticks_contacts_again_within_steps():
     restuck = []
     sim.run(steps=30, callbacks=[lambda s: restuck.append(int(law._now.restuck.sum()))])
     assert sum(restuck) > 10
+
+
+@attrs.define
+class Twist(Interaction):
+    """A torque ``t`` [torque] about z on particle 0 (an explicit per-particle kick;
+    no history of its own)."""
+
+    roles = frozenset({PAIR_KICK})
+    t: float = 0.0
+
+    def begin_step(self, pairs, state, lookahead):
+        pass
+
+    def add_pair_kick(self, pairs, state, out):
+        pass
+
+    def add_particle_kicks(self, model, state, force, torque, wall_force):
+        if torque is not None:
+            torque[0, 2] += self.t
+
+    def update_slip(self, pairs, state, vel, omg):
+        return 0
+
+    def advance_history(self, pairs, state, vel, omg, dt):
+        pass
+
+    def state_dict(self):
+        return {}
+
+    def load_state_dict(self, d):
+        pass
+
+
+@pytest.mark.parametrize("kr_dt", [50.0, 5000.0])
+def test_a_rolling_spring_whose_torque_falls_below_the_cap_sticks(kr_dt):
+    """A sphere pressed on an immovable one and twisted about a tangential axis
+    beyond the rolling cap mu_r F_n a_e rolls at the cap; with the torque then
+    below the cap it stops rolling in the step it drops (and comes to rest), the
+    rolling torque balancing the applied one."""
+    mu_r = 0.1
+    law = FrictionalContact(kn=KN, mu=MU, delta_c=DELTA, mu_r=mu_r, kr=kr_dt / DT)
+    s = State.from_arrays([[12.0 + DELTA - FN / KN, 10, 10], [10, 10, 10]], radii=1.0,
+                          box=Box((30.0,) * 3, periodic_z=True), rotation=True)
+    s.masses[0], s.masses[1] = 1e-3, 1e14
+    s.inertia[0], s.inertia[1] = 4e-4, 1e14
+    s.__attrs_post_init__()
+    twist = Twist(2.0 * mu_r * FN)
+    model = ForceModel([BallMelroseLubrication(viscosity=1.0), law, Pull(0, 0.0), twist],
+                       BruteForce(skin=0.5))
+    model.setup(s)
+    integ = SemiImplicit(DT)
+    integ.setup(model, s)
+    for _ in range(30):
+        integ.step(s, model)
+    assert law.contact_record["rolling"][0]
+    twist.t = -0.5 * mu_r * FN  # reversed, half the cap
+    rolled = []
+    for _ in range(30):
+        integ.step(s, model)
+        rolled.append(bool(law.contact_record["rolling"][0]))
+    assert not any(rolled)
+    rec = law.contact_record
+    # at rest the contact's torques on sphere 0 balance the applied one: the rolling
+    # torque and that of the tangential force at the contact point (the normal
+    # turned a little while it rolled, so the press has a tangential part)
+    li = 0.5 * rec["r"][0]
+    contact_torque = rec["rolling_torque"][0] - li * np.cross(rec["e"][0], rec["ft"][0])
+    np.testing.assert_allclose(contact_torque, [0.0, 0.0, -twist.t], atol=1e-4 * mu_r * FN)
+    assert np.linalg.norm(rec["rolling_torque"][0]) < 0.99 * rec["rolling_limit"][0]
+    assert abs(s.omegas[0, 2]) < 1e-6
