@@ -4,7 +4,8 @@ and a sphere on a wall, pressed and pulled with a constant force, the driving th
 dropped below the bound, turned, or reversed) at spring stiffnesses k_t dt from
 0.5 to 5000 times the step: a sliding contact whose driving falls below mu F_n
 must stick again in the step it does, and the sphere then moves only by the
-spring's elastic change."""
+spring's elastic change; likewise a rolling spring whose torque falls below its
+cap."""
 
 from __future__ import annotations
 
