@@ -198,9 +198,8 @@ def test_the_resume_and_threads_scene_sticks_contacts_again_within_steps():
     """The frictional scene of tests/system/test_friction_scene.py (bit-identical
     resume, two threads equal to one) re-sticks sliding contacts within its steps,
     so those tests hold the return map's rounds to bit identity."""
-    from test_friction_scene import frictional_scene
-
     from lubdyn.scene import build_simulation, load_scene
+    from test_friction_scene import frictional_scene
 
     sim = build_simulation(load_scene(frictional_scene()))
     law = sim.model.kick_laws[0]
