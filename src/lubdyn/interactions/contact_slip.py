@@ -37,10 +37,11 @@ For a single spring loaded along its force the two tests are exact complements
 (``|F_stick| <= L`` of the sticking solve if and only if ``F_tr . f < L`` of the
 sliding one), so the map settles in one extra solve. Coupled springs may need
 more, and a spring can be pushed back and forth by its neighbours' switches:
-each spring may stick again once per step, and only in the first ``RESTICK_ROUNDS`` rounds; after that it
-only switches from sticking to sliding (as the earlier one-way scheme did), so
-the rounds end (at most three switches per spring; in the dense Lees-Edwards box
-at phi = 0.56 about 4-5 solves per step).
+each spring may stick again once per step, and only in the first
+``RESTICK_ROUNDS`` rounds; after that it only switches from sticking to sliding
+(as the earlier one-way scheme did), so the rounds end (at most three switches
+per spring; in the dense Lees-Edwards box at phi = 0.56 about 4-5 solves per
+step).
 
 At the end of the step the stretch is the return map at the final velocities:
 sticking ``xi + h u'`` (cut back to the cone), sliding the stretch of the bound
