@@ -152,3 +152,21 @@ def test_frictional_jamming_fraction_is_lower(tmp_path):
         assert p1[1] > p0[1]
     fits = write_report(tmp_path, plot=False)
     assert fits[1.0]["phi_J"] < fits[0.0]["phi_J"]
+
+
+def test_the_command_line_time_step_reaches_every_scene():
+    """``--dt`` sets the step of every case (frictional scenes need a smaller one
+    than the frictionless default rule), and without it the rule applies."""
+    import argparse
+
+    from lubdyn.studies.friction_jamming import dt_for
+    from lubdyn.studies.friction_study import cases_from_args
+
+    a = argparse.Namespace(phis=[0.50, 0.56], mus=[0.0, 1.0], box=10.7, seed=1,
+                           strain=1.0, kn=1e6, dt=1.25e-3)
+    cases = cases_from_args(a)
+    assert len(cases) == 4
+    assert {c.scene()["integrator"]["dt"] for c in cases} == {1.25e-3}
+    a.dt = None
+    assert [c.scene()["integrator"]["dt"] for c in cases_from_args(a)] == \
+        [dt_for(0.50), dt_for(0.50), dt_for(0.56), dt_for(0.56)]

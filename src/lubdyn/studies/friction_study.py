@@ -4,7 +4,8 @@
 
     python -m lubdyn.studies.friction_study --runs RUN_DIR \\
         --table docs/studies/friction/cases.csv [--phis 0.50 0.52 0.54] \\
-        [--mus 0 0.5 1] [--box 10.7] [--strain 2] [--workers 2] [--inline] [--rebuild]
+        [--mus 0 0.5 1] [--box 10.7] [--strain 2] [--dt DT] [--workers 2] [--inline]
+        [--rebuild]
     python -m lubdyn.studies.friction_report docs/studies/friction
 
 Every case (:mod:`lubdyn.studies.friction_jamming`) is one batch task; its row is
@@ -27,7 +28,7 @@ from pathlib import Path
 from ..batch import BatchTask, run_batch, scene_key
 from .friction_jamming import ROW_FIELDS, Case, append_row, read_rows, run_case
 
-__all__ = ["build_tasks", "run_study", "rebuild_table", "main"]
+__all__ = ["build_tasks", "run_study", "rebuild_table", "cases_from_args", "main"]
 
 
 def build_tasks(cases, runs_dir) -> list:
@@ -79,6 +80,12 @@ def rebuild_table(cases, runs_dir, table) -> list:
     return [r for _, r in rows]
 
 
+def cases_from_args(a) -> list:
+    """The cases of the command line: every ``phi`` of ``--phis`` with every ``mu`` of
+    ``--mus`` (box, seed, strain, stiffness and time step as given)."""
+    return [Case(p, m, a.box, a.seed, a.strain, a.kn, a.dt) for p in a.phis for m in a.mus]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m lubdyn.studies.friction_study",
                                  description=__doc__.splitlines()[0])
@@ -90,13 +97,15 @@ def main(argv=None) -> int:
     ap.add_argument("--strain", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--kn", type=float, default=1e6, help="contact stiffness [F_v/a]")
+    ap.add_argument("--dt", type=float, default=None,
+                    help="time step of every case (default: 5e-3 up to phi 0.52, 2e-3 above)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--inline", action="store_true", help="run in this process")
     ap.add_argument("--force", action="store_true")
     ap.add_argument("--rebuild", action="store_true",
                     help="only rewrite the table from the existing run folders")
     a = ap.parse_args(argv)
-    cases = [Case(p, m, a.box, a.seed, a.strain, a.kn) for p in a.phis for m in a.mus]
+    cases = cases_from_args(a)
     if a.rebuild:
         rows = rebuild_table(cases, a.runs, a.table)
         print(f"{len(rows)} rows of {len(ROW_FIELDS)} columns written to {a.table}")
