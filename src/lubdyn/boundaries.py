@@ -111,11 +111,14 @@ class LeesEdwards:
 
     @staticmethod
     def stress_controlled(shear_stress: float, viscosity: float, shear_rate=None,
-                          gain: float = 0.5, every: int = 1):
+                          gain: float = 0.5, every: int = 1, average=None,
+                          filter_strain=None):
         """Lees-Edwards images whose rate follows the total shear stress
         ``shear_stress`` [force/length^2] (viscosity ``viscosity`` [mass/(length
         time)]; ``shear_rate`` [1/time] is the initial rate, default ``sigma / eta``;
-        ``gain`` and ``every`` set the feedback). See
+        ``gain``, ``every``, ``average`` (``"two_steps"``, the default, or
+        ``"last_step"``) and ``filter_strain`` (a strain window, default 0) set the
+        feedback). See
         :class:`lubdyn.stress_control.StressLeesEdwards`.
 
         >>> from lubdyn import LeesEdwards
@@ -124,5 +127,7 @@ class LeesEdwards:
         """
         from .stress_control import StressLeesEdwards
 
+        extra = {k: v for k, v in (("average", average), ("filter_strain", filter_strain))
+                 if v is not None}
         return StressLeesEdwards(shear_stress=shear_stress, viscosity=viscosity,
-                                 shear_rate=shear_rate, gain=gain, every=every)
+                                 shear_rate=shear_rate, gain=gain, every=every, **extra)

@@ -10,43 +10,32 @@ so that ``1 + eta_r = sigma / (eta gdot)`` with ``eta_r`` the particle contribut
 reported by the stress observables (as for rate control).
 
 Walls (:class:`StressWalls`)
-    The walls are massless: the x-force on each balances the imposed traction. With
-    the tangential wall resistances ``kt`` [force/velocity] of the wall pairs of the
-    top wall, its velocity ``U_t``, the bottom wall's ``U_b``, the area ``A = Lx Ly``
-    and the solvent drag ``c (U_t - U_b)`` with ``c = eta A / Lz``,
-
-        top:     sum_top kt (v_p - U_t) - c (U_t - U_b) + sigma A = 0
-        bottom:  sum_bot kt (v_p - U_b) + c (U_t - U_b) - sigma A = 0
-
+    The walls are massless: the x-force on each balances the imposed traction
+    (the two balances and their 2x2 solution are in :mod:`lubdyn.stress_walls`).
     Inside the iterated semi-implicit step the two wall velocities are two more
     unknowns of the Gauss-Seidel iteration: after each pass over the wall pairs
     (:meth:`StressControl.wall_pass`) they are set to the solution of the two
-    balances at the current particle velocities (a 2x2 linear system,
-    :func:`wall_update`), and a uniform x-shift of all velocities restores the
-    suspension's x-momentum (the one zero mode, a rigid translation, which only the
-    particles' inertia pins). Both are exact at convergence (the pair updates are
-    backward Euler in the particle velocities, so the force on a wall is
-    ``kt (v_p - U)`` at the final velocities), and the momentum is conserved. The
-    solvent term keeps the update finite when a wall has no wall pairs (a free
-    wall then moves at the solvent's rate ``sigma Lz / eta`` relative to the
-    other); it needs ``eta > 0``. Explicit integrators evaluate the forces at given
-    velocities: there the walls take the velocities that balance them at those
-    velocities (:meth:`StressControl.balance`), so no lag either.
+    balances at the current particle velocities, and a uniform x-shift of all
+    velocities restores the suspension's x-momentum (the one zero mode, a rigid
+    translation, which only the particles' inertia pins). Both are exact at
+    convergence, and the momentum is conserved. The solvent term keeps the update
+    finite when a wall has no wall pairs; it needs ``eta > 0``. Explicit integrators
+    balance the walls at the velocities the forces are evaluated at
+    (:meth:`StressControl.balance`), so no lag either.
 
 Lees-Edwards (:class:`StressLeesEdwards`)
     The rate is global. After every ``every``-th step the total stress ``sigma_m =
     sigma_xz + eta gdot`` of that step (Irving-Kirkwood over the box) corrects the rate
-    multiplicatively:
+    multiplicatively, ``ln gdot <- ln gdot + gain * ln(sigma / (eta_f gdot))`` (ratio
+    clipped to [1/2, 2], ``gdot <= sigma / eta``), with ``eta_f`` the viscosity
+    ``sigma_m / gdot`` averaged over the last two updates (default; blind to a stress
+    that alternates from step to step, as frictional contacts make it) or the last
+    one's (``average = "last_step"``), optionally smoothed over a strain window
+    (``filter_strain``): :mod:`lubdyn.stress_feedback`. Works with every integrator.
 
-        ln gdot <- ln gdot + gain * ln(sigma / sigma_m)      (ratio clipped to [1/2, 2])
-
-    At fixed microstructure the stress of an overdamped suspension is affine in
-    gdot with a positive slope, so this settles on the imposed stress within a
-    few updates (``gain = 1`` is the one-shot for a purely viscous stress); the
-    response time is ``every * dt / gain``. Works with every integrator.
-
-The controller state (wall velocities, rate, strain) is in checkpoints, so a
-resumed run is bit-identical. One boundary object serves one simulation.
+The controller state (wall velocities, rate, strain, the feedback's memory) is in
+checkpoints, so a resumed run is bit-identical. One boundary object serves one
+simulation.
 """
 
 from __future__ import annotations
@@ -58,6 +47,13 @@ import numpy as np
 
 from .boundaries import LeesEdwards, Walls
 from .errors import LubdynError
+from .stress_feedback import (
+    DEFAULT_AVERAGE,
+    check_average,
+    check_filter_strain,
+    filter_weight,
+    next_rate,
+)
 from .stress_walls import wall_pass_kernel, wall_pass_reference, wall_update
 
 __all__ = ["StressControl", "StressWalls", "StressLeesEdwards", "wall_update",
@@ -81,7 +77,8 @@ class StressControl:
     kind : ``"walls"`` or ``"lees_edwards"``
     shear_stress : imposed total shear stress sigma [force/length^2]
     viscosity : solvent viscosity eta [mass/(length time)]
-    gain, every : Lees-Edwards feedback (see the module docstring)
+    gain, every, average, filter_strain : the Lees-Edwards feedback, whose memory
+        is ``filter_state`` (:func:`lubdyn.stress_feedback.next_rate`)
     u : x-velocities of the bottom and top wall [length/time] (walls)
     rate : the shear rate of the next step [1/time] (Lees-Edwards: gdot; walls:
         ``(U_t - U_b)/Lz``)
@@ -103,14 +100,16 @@ class StressControl:
     rate: float
     gain: float = 0.5
     every: int = 1
+    filter_strain: float = 0.0
     u: np.ndarray = attrs.field(factory=lambda: np.zeros(2))
     u_start: np.ndarray = attrs.field(factory=lambda: np.zeros(2))
     step_rate: float = math.nan
     strain: float = 0.0
     measured: float = math.nan
+    average: str = "two_steps"
+    filter_state: tuple = (math.nan, math.nan, 0.0)
     _sim: object = attrs.field(default=None, repr=False)
     _p_target: float | None = attrs.field(default=None, repr=False)
-
     # -- set-up ----------------------------------------------------------------------
     def setup(self, sim) -> None:
         """Check the integrator and put the initial wall velocities (or rate) in the
@@ -200,11 +199,11 @@ class StressControl:
             self.step_rate = self.rate
             if sim.state.step % self.every == 0:
                 self.measured = self.measure(sim)
-                if math.isfinite(self.measured) and self.measured > 0:
-                    ratio = min(max(self.shear_stress / self.measured, 0.5), 2.0)
-                else:
-                    ratio = 2.0
-                self.rate = float(self.rate * ratio ** self.gain)
+                weight = filter_weight(self.step_rate * dt * self.every, self.filter_strain)
+                self.rate, self.filter_state = next_rate(
+                    self.rate, self.measured, self.shear_stress, self.gain,
+                    self.filter_state, weight, self.shear_stress / self.viscosity,
+                    self.average == "two_steps")
         self.strain += self.step_rate * dt
         self._push()
 
@@ -227,7 +226,8 @@ class StressControl:
     def state_dict(self) -> dict:
         """The controller state (reduced units) for a checkpoint."""
         return {"u": self.u.copy(), "u_start": self.u_start.copy(),
-                "scalars": np.array([self.rate, self.step_rate, self.strain, self.measured])}
+                "scalars": np.array([self.rate, self.step_rate, self.strain, self.measured,
+                                     *self.filter_state])}
 
     def load_state_dict(self, d: dict) -> None:
         """Restore what :meth:`state_dict` returned (and push it into the model)."""
@@ -235,8 +235,10 @@ class StressControl:
             return
         self.u[:] = np.asarray(d["u"], float)
         self.u_start[:] = np.asarray(d["u_start"], float)
-        self.rate, self.step_rate, self.strain, self.measured = (
-            float(x) for x in np.asarray(d["scalars"], float))
+        sc = [float(x) for x in np.asarray(d["scalars"], float)]
+        self.rate, self.step_rate, self.strain, self.measured = sc[:4]
+        # a checkpoint from before the two-step feedback: its memory starts anew
+        self.filter_state = tuple(sc[4:7]) if len(sc) > 6 else (math.nan, math.nan, 0.0)
         self._push()
 
 
@@ -244,12 +246,8 @@ def _control_field():
     return attrs.field(init=False, eq=False, repr=False)
 
 
-def _stress_field():
-    return attrs.field(converter=float, validator=_positive("shear_stress"), kw_only=True)
-
-
-def _viscosity_field():
-    return attrs.field(converter=float, validator=_positive("viscosity"), kw_only=True)
+def _positive_field(name):
+    return attrs.field(converter=float, validator=_positive(name), kw_only=True)
 
 
 def _rate_field():
@@ -289,8 +287,8 @@ class StressWalls(Walls):
     (0.5, 0.25, [-1.25, 1.25])
     """
 
-    shear_stress: float = _stress_field()
-    viscosity: float = _viscosity_field()
+    shear_stress: float = _positive_field("shear_stress")
+    viscosity: float = _positive_field("viscosity")
     shear_rate: float = _rate_field()
     control: StressControl = _control_field()
 
@@ -325,6 +323,13 @@ class StressLeesEdwards(LeesEdwards):
     shear_rate : initial and reference rate [1/time] (default ``sigma / eta``)
     gain : feedback gain in (0, 1] per update (default 0.5)
     every : steps between updates (default 1)
+    average : ``"two_steps"`` (default: the feedback uses the mean of the viscosities
+        ``sigma_m / gdot`` of the last two updates, blind to a stress that alternates
+        from step to step) or ``"last_step"`` (the last update's stress alone, the
+        controller before the average), :mod:`lubdyn.stress_feedback`
+    filter_strain : strain window [dimensionless] of an additional moving average
+        of that viscosity, with an integral term that holds the arithmetic mean
+        stress (default 0: none)
 
     Examples
     --------
@@ -334,11 +339,15 @@ class StressLeesEdwards(LeesEdwards):
     (0.25, 1.0)
     """
 
-    shear_stress: float = _stress_field()
-    viscosity: float = _viscosity_field()
+    shear_stress: float = _positive_field("shear_stress")
+    viscosity: float = _positive_field("viscosity")
     shear_rate: float = _rate_field()
     gain: float = attrs.field(default=0.5, converter=float, kw_only=True)
     every: int = attrs.field(default=1, converter=int, kw_only=True)
+    average: str = attrs.field(default=DEFAULT_AVERAGE, kw_only=True,
+                               converter=check_average)
+    filter_strain: float = attrs.field(default=0.0, kw_only=True,
+                                       converter=check_filter_strain)
     control: StressControl = _control_field()
 
     def __attrs_post_init__(self):
@@ -349,7 +358,8 @@ class StressLeesEdwards(LeesEdwards):
             raise ValueError(f"every must be >= 1, got {self.every!r}")
         object.__setattr__(self, "control", StressControl(
             "lees_edwards", self.shear_stress, self.viscosity, self.shear_rate,
-            gain=self.gain, every=self.every))
+            gain=self.gain, every=self.every, filter_strain=self.filter_strain,
+            average=self.average))
 
     def current_shear_rate(self) -> float:
         """The rate gdot [1/time] of the coming step (the controller's)."""
@@ -384,4 +394,6 @@ def summary_fields(sim) -> dict:
     return {"stress_control": {
         "boundary": c.kind, "shear_stress": c.shear_stress, "viscosity": c.viscosity,
         "shear_rate_last": c.step_rate, "strain": c.strain,
+        **({"average": c.average, "filter_strain": c.filter_strain}
+           if c.kind == "lees_edwards" else {}),
         "wall_velocities_last": c.u.tolist() if c.kind == "walls" else None}}

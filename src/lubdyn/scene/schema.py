@@ -44,6 +44,9 @@ SECTIONS: dict[str, dict[str, tuple[str, object]]] = {
         "shear_rate": ("rate", 0.0),
         # stress control instead of a rate (lubdyn.stress_control, scene/stress.py)
         "shear_stress": ("stress", None),
+        # the Lees-Edwards stress feedback (lubdyn.stress_feedback)
+        "stress_average": (STRING, None),
+        "stress_filter_strain": ("dimensionless", None),
     },
     "fluid": {
         "viscosity": ("viscosity", None),

@@ -5,7 +5,10 @@ A scene imposes either a rate (``shear_rate``) or a total shear stress
 both. Stress control needs the solvent viscosity (``[fluid] viscosity``: the total
 stress is ``sigma_p + eta gdot``) and a boundary that shears (walls or Lees-Edwards);
 its run length is a number of steps (the strain is only known afterwards). The
-resolved scene keeps ``shear_stress`` and drops ``shear_rate``. See
+resolved scene keeps ``shear_stress`` and drops ``shear_rate``. A Lees-Edwards scene
+also records the feedback's ``stress_average`` (``"two_steps"``, default, or
+``"last_step"``) and ``stress_filter_strain`` (a strain window, default 0), see
+:mod:`lubdyn.stress_feedback`; walls refuse them. See
 docs/stress-control.md and :mod:`lubdyn.stress_control`.
 """
 
@@ -32,8 +35,16 @@ def resolve_stress_flow(raw: Mapping, flow: dict, fluid: dict, boundary: str) ->
     >>> flow
     {'shear_stress': 2.0}
     """
+    feedback = [k for k in FEEDBACK_KEYS if flow.get(k) is not None]
+    for k in FEEDBACK_KEYS:
+        if flow.get(k) is None:
+            flow.pop(k, None)
     if flow.get("shear_stress") is None:
         flow.pop("shear_stress", None)
+        if feedback:
+            raise SceneError(f"flow.{feedback[0]}", "sets the stress feedback, but the "
+                             "scene imposes no shear stress.",
+                             "add [flow] shear_stress = ... or drop the key.")
         return
     if "shear_rate" in _raw_flow(raw):
         raise SceneError("flow", "gives both shear_rate and shear_stress; a scene imposes "
@@ -60,6 +71,36 @@ def resolve_stress_flow(raw: Mapping, flow: dict, fluid: dict, boundary: str) ->
                          "advance, so its length cannot be given as a strain.",
                          "give [run] steps = N (the strain reached is in the outputs).")
     flow.pop("shear_rate", None)
+    _resolve_feedback(flow, feedback, boundary)
+
+
+#: the [flow] keys of the Lees-Edwards stress feedback (lubdyn.stress_feedback)
+FEEDBACK_KEYS = ("stress_average", "stress_filter_strain")
+
+
+def _resolve_feedback(flow: dict, given: list, boundary: str) -> None:
+    """Check the feedback keys; a Lees-Edwards scene records their values (defaults
+    included), a walled one refuses them (its walls balance within each step)."""
+    from ..stress_feedback import AVERAGES, DEFAULT_AVERAGE, check_filter_strain
+
+    if boundary != "lees_edwards":
+        if given:
+            raise SceneError(f"flow.{given[0]}", "sets the Lees-Edwards stress feedback, "
+                             "but stress-controlled walls balance the imposed stress within "
+                             "each step and have no feedback.", "drop the key, or use "
+                             "boundary = 'lees_edwards'.")
+        return
+    avg = flow.setdefault("stress_average", DEFAULT_AVERAGE)
+    if avg not in AVERAGES:
+        raise SceneError("flow.stress_average", f"must be one of {', '.join(AVERAGES)}, "
+                         f"got {avg!r}.", "'two_steps' (default) averages the viscosity of "
+                         "the last two steps; 'last_step' uses the last one alone.")
+    try:
+        flow["stress_filter_strain"] = check_filter_strain(
+            flow.get("stress_filter_strain", 0.0))
+    except ValueError as e:
+        raise SceneError("flow.stress_filter_strain", f"{e}.",
+                         "give a strain window >= 0 (0: no moving average).") from None
 
 
 def stress_observables(flow: Mapping) -> list[dict]:
@@ -82,5 +123,7 @@ def stress_boundary(scene):
     if "shear_stress" not in flow:
         return None
     sigma, eta = flow["shear_stress"], scene.resolved["fluid"]["viscosity"]
-    cls = {"walls": Walls, "lees_edwards": LeesEdwards}[scene.boundary]
-    return cls.stress_controlled(sigma, eta)
+    if scene.boundary == "walls":
+        return Walls.stress_controlled(sigma, eta)
+    return LeesEdwards.stress_controlled(sigma, eta, average=flow.get("stress_average"),
+                                         filter_strain=flow.get("stress_filter_strain"))
