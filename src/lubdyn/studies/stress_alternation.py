@@ -18,7 +18,9 @@ contact history, warm start and neighbour list, ``STEPS`` more steps are run
 
 Every step's rate gdot and measured total stress ``sigma_m = sigma_xz + eta gdot`` are
 recorded. A row gives the relative spread (s.d. / mean) and the lag-1
-autocorrelation of ``sigma_m``, the rms step-to-step change of ``ln gdot``, the
+autocorrelation of ``sigma_m``, half the rms step-to-step change of ``ln sigma_m``
+(``sigma_alternation``: ``a`` for an alternation of +-a, s.d./sqrt 2 for uncorrelated
+scatter; slow changes do not count), the rms step-to-step change of ``ln gdot``, the
 arithmetic and geometric means of ``sigma_m`` over ``sigma``, the mean rate and ``1 +
 eta_r`` with batch-means errors (10 batches): ``sigma / (eta <gdot>)`` under stress
 control and ``<sigma_m> / (eta gdot)`` under rate control.
@@ -30,9 +32,9 @@ control and ``<sigma_m> / (eta gdot)`` under rate control.
 Examples
 --------
 >>> a = np.array([[1.0, 2.0], [1.0, 1.0], [1.0, 2.0], [1.0, 1.0]])
->>> r = series_row(a, 1.5, 1.0, rate_control=False)
+>>> r = series_row(a, 10.0, 1.5, rate_control=False)
 >>> r["sigma_lag1"], r["sigma_mean_rel"], round(r["sigma_gmean_rel"], 4)
-(-1.0, 1.0, 0.9428)
+(-0.75, 1.0, 0.9428)
 """
 
 from __future__ import annotations
@@ -58,7 +60,8 @@ MODES = (("last_step", "last_step", 0.0), ("two_steps", "two_steps", 0.0),
 
 
 def _mean_err(x, batches: int = 10) -> tuple[float, float]:
-    b = [float(np.mean(y)) for y in np.array_split(np.asarray(x, float), batches)]
+    x = np.asarray(x, float)
+    b = [float(np.mean(y)) for y in np.array_split(x, min(batches, len(x)))]
     return float(np.mean(x)), float(np.std(b, ddof=1) / math.sqrt(len(b)))
 
 
@@ -79,6 +82,7 @@ def series_row(a, sigma_star: float, sigma: float, rate_control: bool) -> dict:
         e, e_err = sigma / (ETA * r), sigma * r_err / (ETA * r * r)
     return {"sigma_star": sigma_star, "steps": len(sig),
             "sigma_spread": float(np.std(sig) / m), "sigma_lag1": _lag1(sig),
+            "sigma_alternation": float(np.sqrt(np.mean(np.diff(np.log(sig)) ** 2)) / 2.0),
             "rate_step_rms": float(np.sqrt(np.mean(np.diff(np.log(rate)) ** 2))),
             "rate_spread": float(np.std(rate) / r),
             "sigma_mean_rel": m / sigma, "sigma_mean_rel_err": m_err / sigma,
