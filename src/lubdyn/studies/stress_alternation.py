@@ -25,9 +25,14 @@ arithmetic and geometric means of ``sigma_m`` over ``sigma``, the mean rate and 
 eta_r`` with batch-means errors (10 batches): ``sigma / (eta <gdot>)`` under stress
 control and ``<sigma_m> / (eta gdot)`` under rate control.
 
+Also (``--fresh-rate``): rate control at gdot = 0.05 from the fresh packing, never
+stress-controlled, with the detrended lag-1 autocorrelation of the per-step stress
+(:func:`fresh_rate_control`): whether the alternation is there without any feedback.
+
 ::
 
     python -m lubdyn.studies.stress_alternation --out docs/studies/stress_alternation/cases.csv
+    python -m lubdyn.studies.stress_alternation --out - --fresh-rate --stresses 1.5
 
 Examples
 --------
@@ -49,7 +54,8 @@ import numpy as np
 
 from .friction_jamming import ETA
 
-__all__ = ["PREP_STEPS", "STEPS", "FILTER_STRAIN", "MODES", "series_row", "run_case", "main"]
+__all__ = ["PREP_STEPS", "STEPS", "FILTER_STRAIN", "MODES", "series_row", "run_case",
+           "detrended_lag1", "fresh_rate_control", "main"]
 
 PREP_STEPS = 5000
 STEPS = 12000
@@ -144,13 +150,55 @@ def run_case(sigma_star: float, prep: int = PREP_STEPS, steps: int = STEPS,
     return rows
 
 
+def detrended_lag1(x, width: int = 20) -> tuple[float, float]:
+    """Lag-1 autocorrelation and s.d. of ``ln x`` minus its running mean over
+    ``width`` steps: the step-to-step part of a series (-1 for a pure alternation).
+
+    >>> lag, sd = detrended_lag1(np.exp(0.1 * (-1.0) ** np.arange(200)))
+    >>> round(lag, 3), round(sd, 3)   # -(n - 1)/n for the n = 160 points kept
+    (-0.994, 0.1)
+    """
+    y = np.log(np.asarray(x, float))
+    d = (y - np.convolve(y, np.ones(width) / width, mode="same"))[width:-width]
+    return float(np.sum(d[1:] * d[:-1]) / np.sum(d * d)), float(np.std(d))
+
+
+def fresh_rate_control(sigma_star: float, rate: float = 0.05, steps: int = 4000,
+                       window: int = 1000, log=print) -> list[tuple]:
+    """Rate control at ``rate`` [1/time] from the fresh packing of the stress-flow case
+    (never stress-controlled): ``(first step, detrended lag-1, s.d.)`` of the per-step
+    total stress in windows of ``window`` steps."""
+    from ..scene import build_simulation, load_scene
+    from .stress_flow import StressCase
+
+    d = StressCase(0.58, sigma_star).scene()
+    d["output"].update(sample_every=10 ** 9, steady_strain=0.0)
+    d["run"] = {"steps": steps}
+    sim = build_simulation(load_scene(d))
+    c = sim.boundary.control
+    c.gain, c.rate = 0.0, float(rate)
+    c._push()
+    a = _record(sim, steps)
+    out = [(k, *detrended_lag1(a[k:k + window, 1])) for k in range(0, steps, window)]
+    for k, lag, sd in out:
+        log(f"rate control, sigma* {sigma_star:g}, steps {k}-{k + window}: detrended "
+            f"lag-1 {lag:.3f}, s.d. {sd:.3f}")
+    return out
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True, help="CSV of the rows")
     ap.add_argument("--stresses", type=float, nargs="+", default=[1.5, 10.0])
     ap.add_argument("--prep", type=int, default=PREP_STEPS)
     ap.add_argument("--steps", type=int, default=STEPS)
+    ap.add_argument("--fresh-rate", action="store_true",
+                    help="only the fresh rate-controlled check (fresh_rate_control)")
     a = ap.parse_args(argv)
+    if a.fresh_rate:
+        for s in a.stresses:
+            fresh_rate_control(s)
+        return
     rows = []
     for s in a.stresses:
         rows += run_case(s, a.prep, a.steps)
