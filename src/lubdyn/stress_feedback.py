@@ -19,11 +19,13 @@ few steps for ``gain * s < 2``.
 
 ``average = "last_step"``: ``eta_f = eta_m`` of the last update, so ``eta_f gdot =
 sigma_m`` (the controller before the average). Frictional contacts at phi 0.58 make
-the stress alternate from step to step at a fixed rate (+-20 % about the mean, the
-contacts' own dynamics at the time step); this update feeds that alternation back
-into the rate (+-7 % from one step to the next) and the stress alternation grows
-(to +-25 %). It holds the geometric mean of ``sigma_m`` at ``sigma``, so the
-arithmetic mean lies above it by about half the squared relative alternation.
+the stress alternate from step to step at a fixed rate (+-9 % at sigma* 1.5, +-35 %
+at sigma* 10; the contacts' own dynamics at the time step). This update passes a
+period-two input of amplitude a into ln gdot with the weight g / (2 - g H(-1)) and
+into the stress with 2 / (2 - g H(-1)), H(-1) ~ 1.24 the stress's response to a
+rate that alternates: the rate changed by 7 % and 17 % per step and the stress
+alternated by +-14 % and +-44 %. It holds the geometric mean of ``sigma_m`` at
+``sigma``, so the arithmetic mean lies above it (by 1 % and 5 %).
 
 ``average = "two_steps"`` (the default): ``eta_f = (eta_m + eta_last) / 2``, the
 mean over the last two updates, which is blind to a period-two alternation (the
@@ -36,9 +38,10 @@ arithmetic mean over two steps is what is held.
 ``w``, ``eta_f <- eta_f + (1 - exp(-dgamma / w)) (est - eta_f)`` with ``dgamma =
 gdot dt every``, and an integral term ``b <- b + (1 - exp(-dgamma / w)) (1 -
 sigma_m / sigma)`` (clipped to ``+-BIAS_MAX``, frozen while the correction is
-clipped) so that the arithmetic mean ``<sigma_m> = sigma`` is held despite the
-filter's lag. It smooths the rate further but lags behind a changing
-microstructure (docs/stress-control.md has the measured cost).
+clipped) so that the strain-weighted mean ``<sigma_m gdot> / <gdot> = sigma`` is
+held despite the filter's lag (the work done is sigma times the strain). It smooths
+the rate further but lags behind a changing microstructure (docs/stress-control.md
+has the measured cost).
 
 All of it is a pure function of the controller's state (rate, ``eta_last``,
 ``eta_f``, ``b``), which the checkpoints carry, so a resumed run is bit-identical.
@@ -108,8 +111,8 @@ def next_rate(rate: float, measured: float, sigma: float, gain: float,
     ``weight`` from :func:`filter_weight` (1: no moving average, and no integral
     term), ``rate_max`` the bound ``sigma / eta`` (the floor is ``RATE_FLOOR`` times
     it), and ``pair`` whether the estimate is the mean of the last two updates'
-    viscosities (else the last one's). A measurement that is not a positive number doubles the rate (up to the bound) and
-    leaves the filter alone.
+    viscosities (else the last one's). A measurement that is not a positive number
+    doubles the rate (up to the bound) and leaves the filter alone.
 
     >>> nan = math.nan
     >>> next_rate(0.1, 2.0, 1.0, 1.0, (nan, nan, 0.0), 1.0, 10.0)   # the first update
