@@ -110,8 +110,8 @@ def test_last_step_is_the_controller_before_the_average():
 
 
 def _frictional(average, steps=900, prep=300):
-    """phi = 0.58, critical load sigma* = 10, N = 60: the stress of one step alternates
-    (the stress-flow study's scene in a box of 8.6 a)."""
+    """phi = 0.58, critical load sigma* = 10, N = 60 (the stress-flow study's scene in
+    a box of 8.6 a)."""
     d = StressCase(0.58, 10.0, box=8.6).scene()
     d["flow"]["stress_average"] = average
     d["output"].update(sample_every=10 ** 9, steady_strain=0.0)
@@ -122,25 +122,28 @@ def _frictional(average, steps=900, prep=300):
     return a, series_row(a, 10.0, sim.boundary.control.shear_stress, False)
 
 
-def test_frictional_scene_rate_does_not_alternate():
-    """With frictional contacts at phi 0.58 the last-step feedback makes the rate
-    alternate from step to step (lag-1 autocorrelation of d ln gdot near -1, rms
-    step ~5 %); the two-step mean keeps the rate smooth (rms step < 1 %, no
-    alternation) and holds the arithmetic mean of the measured stress."""
-    a1, r1 = _frictional("last_step")
-    a2, r2 = _frictional("two_steps")
+def test_frictional_scene_holds_sigma_without_alternation():
+    """With frictional contacts at phi 0.58 neither feedback alternates: the stress of
+    one step stays within a few per cent of sigma (no step-to-step flip), the rate
+    changes by under 1 % per step, the arithmetic mean of the measured stress is
+    within 1 % of sigma, and both give the same mean rate. (With the earlier
+    stick-slip rule, contacts that had slid flipped their friction force every step,
+    the stress alternated by +-44 % here and the last-step feedback made the rate
+    alternate by 17 % per step; docs/stress-control.md.)"""
+    rows = {avg: _frictional(avg) for avg in ("last_step", "two_steps")}
 
     def lag1(x):
         d = x - x.mean()
         return float(np.sum(d[1:] * d[:-1]) / np.sum(d * d))
 
-    d1, d2 = np.diff(np.log(a1[:, 0])), np.diff(np.log(a2[:, 0]))
-    assert lag1(d1) < -0.8 and r1["rate_step_rms"] > 0.02
-    assert lag1(d2) > -0.3 and r2["rate_step_rms"] < 0.01
-    assert r2["rate_step_rms"] < 0.2 * r1["rate_step_rms"]
-    assert abs(r2["sigma_mean_rel"] - 1.0) < 0.01
+    for avg, (a, r) in rows.items():
+        assert r["sigma_alternation"] < 0.02, avg
+        assert lag1(np.diff(np.log(a[:, 0]))) > -0.3, avg
+        assert r["rate_step_rms"] < 0.01, avg
+        assert abs(r["sigma_mean_rel"] - 1.0) < 0.01, avg
     # the same mean rate (the viscosity does not depend on the feedback)
-    assert r2["gdot"] == pytest.approx(r1["gdot"], rel=0.05)
+    assert rows["two_steps"][1]["gdot"] == pytest.approx(rows["last_step"][1]["gdot"],
+                                                         rel=0.05)
 
 
 # ---------------------------------------------------------------------------- scenes
