@@ -170,3 +170,11 @@ def test_the_command_line_time_step_reaches_every_scene():
     a.dt = None
     assert [c.scene()["integrator"]["dt"] for c in cases_from_args(a)] == \
         [dt_for(0.50), dt_for(0.50), dt_for(0.56), dt_for(0.56)]
+
+
+def test_the_flow_curve_time_step_reaches_every_scene():
+    from lubdyn.studies.flow_curve import flow_cases
+
+    cases = flow_cases([0.54], [0.0, 0.1, float("inf")], dt=1.25e-3)
+    assert [c.scene()["integrator"]["dt"] for c in cases] == [1.25e-3] * 3
+    assert flow_cases([0.54], [0.1])[0].scene()["integrator"]["dt"] == 2e-3

@@ -126,9 +126,11 @@ class FlowCase:
 
 
 def flow_cases(phis, rates, box: float = 10.7, seed: int = 1, strain: float = 2.0,
-               kn: float = 1e6) -> list:
-    """The cases of the given volume fractions and rates ``gdot*``."""
-    return [FlowCase(float(p), float(g), box, seed, strain, kn) for p in phis for g in rates]
+               kn: float = 1e6, dt: float | None = None) -> list:
+    """The cases of the given volume fractions and rates ``gdot*`` (``dt`` None: the
+    jamming study's rule, :func:`~lubdyn.studies.friction_jamming.dt_for`)."""
+    return [FlowCase(float(p), float(g), box, seed, strain, kn, dt) for p in phis
+            for g in rates]
 
 
 def run_flow_case(arg) -> dict:
@@ -203,13 +205,15 @@ def main(argv=None) -> int:
     ap.add_argument("--strain", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--kn", type=float, default=1e6, help="contact stiffness [F_v/a]")
+    ap.add_argument("--dt", type=float, default=None,
+                    help="time step of every case (default: 5e-3 up to phi 0.52, 2e-3 above)")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--inline", action="store_true", help="run in this process")
     ap.add_argument("--force", action="store_true")
     ap.add_argument("--rebuild", action="store_true",
                     help="only rewrite the table from the existing run folders")
     a = ap.parse_args(argv)
-    cases = flow_cases(a.phis, a.rates, a.box, a.seed, a.strain, a.kn)
+    cases = flow_cases(a.phis, a.rates, a.box, a.seed, a.strain, a.kn, a.dt)
     if a.rebuild:
         rows = rebuild_table(cases, a.runs, a.table)
         print(f"{len(rows)} rows written to {a.table}")
