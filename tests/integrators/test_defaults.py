@@ -321,3 +321,28 @@ def test_accuracy_cost_rungs_without_a_control_stay_sub_stepped():
         assert type(integ.control) is MonitoredControl and integ.iterations == 1
     fixed = next(r for r in FULL_LADDER if r.get("control") == "fixed")
     assert _rung_integrator(fixed) == fixed
+
+
+def test_frictional_contacts_raise_the_default_iteration_cap():
+    """A scene with frictional contacts (mu > 0) and only type + dt iterates up to 120
+    Gauss-Seidel iterations (rigid frictional clusters converge slowly; with 30 the
+    phi 0.52 stability box overlaps at dt 5e-3); frictionless scenes and an explicit
+    ``iterations`` keep theirs."""
+    d = tomllib.loads((EXAMPLES / "friction.toml").read_text())
+    d["integrator"] = {"type": "semi_implicit", "dt": 1.25e-3}
+    sim = build_simulation(load_scene(d))
+    sim.run(steps=2)
+    assert sim.integrator.iterations == SemiImplicit.DEFAULT_FRICTIONAL_ITERATIONS == 120
+    for inter in d["interactions"]:
+        if inter["type"] == "contact":
+            inter["mu"] = 0.0
+    sim = build_simulation(load_scene(d))
+    sim.run(steps=2)
+    assert sim.integrator.iterations == SemiImplicit.DEFAULT_ITERATIONS == 30
+    d["integrator"]["iterations"] = 45
+    for inter in d["interactions"]:
+        if inter["type"] == "contact":
+            inter["mu"] = 1.0
+    sim = build_simulation(load_scene(d))
+    sim.run(steps=2)
+    assert sim.integrator.iterations == 45

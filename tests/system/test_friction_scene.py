@@ -155,15 +155,11 @@ def test_frictional_scene_is_stable_at_the_frictionless_dt_smoke():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "with the Coulomb return map (sliding contacts stick again) the phi 0.52 box at "
-    "dt 5e-3 overlaps at t ~ 8.9 and the phi 0.56 box at dt 2e-3 at t ~ 4.0: the "
-    "Gauss-Seidel iteration does not converge on rigid frictional clusters (92 "
-    "iterations per step against 44); the earlier pass held only because contacts "
-    "slid (docs/friction.md). strict: a solver that holds them makes this fail loudly"))
 def test_frictional_scenes_are_stable_at_the_frictionless_dt():
     """phi = 0.52 to strain 1 at dt = 5e-3, phi = 0.56 to strain 0.5 at dt = 2e-3 (where
-    the frictionless twin needs it), with and without contacts (docs/friction.md)."""
+    the frictionless twin needs it), with and without contacts (docs/friction.md). With
+    the Coulomb return map the frictional boxes need the frictional default of 120
+    Gauss-Seidel iterations (with 30 the phi 0.52 box overlaps at t ~ 8.9)."""
     _stable_at_frictionless_dt(["frictionless_phi0.52_L8", "friction_phi0.52_L8"], 3783)
     _stable_at_frictionless_dt(["frictionless_phi0.56_L8", "friction_phi0.56_L8"], 4729,
                                dt=2e-3)

@@ -65,7 +65,8 @@ class SemiImplicit(Integrator):
     n_sweep : initial (or, with ``"fixed"``, constant) number of passes
     picard_tolerance, max_picard : for velocity-dependent resistances
     iterations : Gauss-Seidel iterations per sub-step. Default (None): 30 with the
-        fixed control (the iterated step), 1 with an adaptive control (the paper's
+        fixed control (the iterated step; 120 when a law has frictional contacts,
+        ``mu > 0``, set at :meth:`setup`), 1 with an adaptive control (the paper's
         single pass per sub-step). More than 1 iterate the coupled backward-Euler
         system towards its exact solution (each pair takes back its previous
         impulse and re-solves), stopping when no particle's velocity changes by
@@ -102,6 +103,10 @@ class SemiImplicit(Integrator):
 
     #: Gauss-Seidel iterations of the default (fixed-control) iterated step
     DEFAULT_ITERATIONS = 30
+    #: the same with frictional contacts (a law with ``mu > 0``): sticking contacts
+    #: make rigid clusters on which the iteration converges slowly; 30 let a phi 0.52
+    #: box overlap at dt 5e-3, 120 hold it (docs/friction.md, stability)
+    DEFAULT_FRICTIONAL_ITERATIONS = 120
 
     implicit = True
     #: scene parameters and their kinds (the defaults are those of ``__init__``)
@@ -145,8 +150,11 @@ class SemiImplicit(Integrator):
         if not (np.isfinite(relaxation) and 0.0 < relaxation < 2.0):
             raise ValueError(f"relaxation must be in (0, 2), got {relaxation!r}")
         self.relaxation = float(relaxation)
-        if iterations is None:  # the automatic choice: iterate the single fixed sub-step
-            fixed = control == "fixed" or isinstance(control, FixedControl)
+        fixed = control == "fixed" or isinstance(control, FixedControl)
+        # the automatic choice: iterate the single fixed sub-step (more with friction,
+        # decided in setup when the laws are known)
+        self._auto_iterations = iterations is None and fixed
+        if iterations is None:
             iterations = self.DEFAULT_ITERATIONS if fixed else 1
         if int(iterations) < 1:
             raise ValueError(f"iterations must be >= 1, got {iterations!r}")
@@ -198,6 +206,11 @@ class SemiImplicit(Integrator):
             scale = abs(b.input_shear_rate(state.box.lengths[2])) * state.box.lengths[2] / 2 \
                 if b is not None else 0.0
         self.control.velocity_floor = 1e-6 * float(scale) * np.sqrt(state.n)
+        if self._auto_iterations:
+            frictional = any(getattr(it, "mu", 0.0) > 0.0
+                             for it in getattr(model, "kick_laws", ()))
+            self.iterations = (self.DEFAULT_FRICTIONAL_ITERATIONS if frictional
+                               else self.DEFAULT_ITERATIONS)
         b = model.boundary
         rate = abs(b.input_shear_rate(state.box.lengths[2])) if b is not None else 0.0
         self._iter_vscale = rate * float(state.radii.mean()) if state.n else 0.0

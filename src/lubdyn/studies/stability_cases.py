@@ -40,7 +40,8 @@ FULL_START = {"si_iterated": 2e-4, "si_published": 2e-4}
 
 #: the integrators compared: name -> integrator table (without dt)
 INTEGRATORS: dict[str, dict] = {
-    "si_iterated": {"type": "semi_implicit", "control": "fixed", "iterations": 30,
+    # iterations left to the default: 30, or 120 with frictional contacts
+    "si_iterated": {"type": "semi_implicit", "control": "fixed",
                     "tolerance": 1e-3, "relaxation": 1.4, "warm_start": False},
     "si_published": {"type": "semi_implicit", "control": "monitored", "iterations": 1,
                      "tolerance": 1e-3},
@@ -49,7 +50,7 @@ INTEGRATORS: dict[str, dict] = {
 }
 
 INTEGRATOR_LABELS = {
-    "si_iterated": "semi-implicit, iterated (fixed, <= 30 it., omega 1.4)",
+    "si_iterated": "semi-implicit, iterated (fixed, <= 30 it., 120 with friction, omega 1.4)",
     "si_published": "semi-implicit, as published (monitored, 1 it.)",
     "velocity_verlet": "Velocity-Verlet",
     "euler": "forward Euler",
