@@ -57,7 +57,8 @@ class _Watch:
 def test_cases_are_what_they_claim():
     c = QUICK
     assert set(S.INTEGRATORS) == {"si_iterated", "si_published", "velocity_verlet", "euler"}
-    assert S.INTEGRATORS["si_iterated"]["iterations"] == 30
+    # the default cap: 30, or 120 with frictional contacts (set in the step's setup)
+    assert "iterations" not in S.INTEGRATORS["si_iterated"]
     assert S.INTEGRATORS["si_iterated"]["control"] == "fixed"
     # touching a wall: some particles start at wall gap 1e-6
     st = S.initial_state(c["wall_touch_phi0.45"])
