@@ -13,8 +13,19 @@ import numpy as np
 from ..box import Box
 from ..errors import SceneError
 
-#: Largest volume fraction :func:`~lubdyn.packing.generate_packing` accepts.
-PHI_MAX = 0.60
+#: Largest volume fraction the plain growth with overlap removal is used for; above it
+#: :func:`~lubdyn.packing.generate_packing` compresses (:mod:`lubdyn.packing.compress`).
+PHI_GROWTH = 0.60
+#: Largest volume fraction :func:`~lubdyn.packing.generate_packing` attempts: just above
+#: random close packing of its densest random packings (1:1.4 bidisperse spheres in a
+#: periodic box reach about 0.645); a target it cannot reach below this fails with the
+#: fraction it reached.
+PHI_MAX = 0.65
+
+#: the advice of the errors for a fraction above PHI_MAX
+PHI_MAX_FIX = (f"choose 0 < phi <= {PHI_MAX}: random packings of spheres jam near 0.64 "
+               "(equal spheres, periodic box; bidisperse ones a little above, walls and "
+               "small boxes lower); denser states need positions from a file.")
 
 _SPHERE = 4.0 / 3.0 * math.pi
 
@@ -29,8 +40,8 @@ def _resolve_radii(box: Box, phi, n, radii) -> np.ndarray:
         if not (math.isfinite(phi) and 0.0 < phi <= PHI_MAX):
             raise SceneError(
                 "particles.phi",
-                f"volume fraction {phi!r} is outside (0, {PHI_MAX}].",
-                fix=f"choose 0 < phi <= {PHI_MAX} (dense suspensions: 0.40-0.58).")
+                f"volume fraction {phi!r} is outside (0, {PHI_MAX}], the fractions the "
+                "packing generator attempts.", fix=PHI_MAX_FIX)
     if n is not None:
         if isinstance(n, bool) or int(n) != n or n < 1:
             raise SceneError("particles.n", f"number of particles must be an integer >= 1, "
@@ -68,6 +79,7 @@ def _resolve_radii(box: Box, phi, n, radii) -> np.ndarray:
         if implied > PHI_MAX:
             raise SceneError(
                 "particles.phi",
-                f"the given particles fill phi = {implied:.4f} of the box, above {PHI_MAX}.",
-                fix="use fewer or smaller particles, or a larger box.")
+                f"the given particles fill phi = {implied:.4f} of the box, above {PHI_MAX} "
+                "(the largest fraction the packing generator attempts).",
+                fix="use fewer or smaller particles, or a larger box; " + PHI_MAX_FIX)
     return a

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..box import Box
 from ..errors import SceneError
-from ..packing import PHI_MAX, closest_pair
+from ..packing import PHI_MAX, PHI_MAX_FIX, closest_pair
 from ..units import REDUCED, UnitSystem, to_reduced
 from . import schema as S
 from .arrays import read_array
@@ -120,8 +120,8 @@ def _resolve_particles(raw, box: Box, boundary: str, base_dir: Path, arrays: dic
     if "phi" in p:
         phi = p["phi"]
         if not (math.isfinite(phi) and 0.0 < phi <= PHI_MAX):
-            raise SceneError("particles.phi", f"volume fraction {phi!r} is outside (0, {PHI_MAX}].",
-                             f"choose 0 < phi <= {PHI_MAX} (dense suspensions: 0.40-0.58).")
+            raise SceneError("particles.phi", f"volume fraction {phi!r} is outside (0, {PHI_MAX}], "
+                             "the fractions the packing generator attempts.", PHI_MAX_FIX)
         if radii.size > 1:
             raise SceneError("particles.radius", "a list of radii needs n or positions, not phi.")
         with np.errstate(all="ignore"):  # float64 powers overflow to inf, not raise
@@ -174,7 +174,8 @@ def _resolve_particles(raw, box: Box, boundary: str, base_dir: Path, arrays: dic
         implied = 4.0 / 3.0 * math.pi * float(np.sum(radii ** 3)) / box.volume
         if implied > PHI_MAX:
             raise SceneError("particles.n", f"{n} particles fill phi = {implied:.3f} of the box, "
-                             f"above {PHI_MAX}.", "use fewer particles or a larger box.")
+                             f"above {PHI_MAX} (the largest fraction the packing generator "
+                             "attempts).", "use fewer particles or a larger box; " + PHI_MAX_FIX)
     if p["initial_velocity"] not in S.INITIAL_VELOCITIES:
         raise SceneError("particles.initial_velocity",
                          f"unknown initial velocity {p['initial_velocity']!r}.",
