@@ -96,3 +96,14 @@ def test_dense_curve_two_points_at_phi_062(tmp_path):
     assert lo["status"] == hi["status"] == "completed"
     assert hi["f"] > lo["f"] and hi["E"] > lo["E"]
     assert all(float(p["row"]["contact_load_max"]) < 1.0 for p in (lo, hi))
+
+
+def test_stress_cases_take_a_contact_stiffness():
+    from lubdyn.studies.friction_jamming import FV
+    from lubdyn.studies.stress_flow import StressCase, stress_cases
+
+    (c,) = stress_cases([0.62], [1.0], kn=1e7)
+    assert c.scene()["interactions"][2]["kn"] == pytest.approx(1e7 * FV)
+    # the default is the earlier study's spring: same scene key as before the option
+    (d,) = stress_cases([0.58], [1.5])
+    assert d.key() == StressCase(0.58, 1.5).key() and d.kn == 1e6

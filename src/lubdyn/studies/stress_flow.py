@@ -141,9 +141,11 @@ class StressCase:
 
 
 def stress_cases(phis, stresses=STRESSES, box: float = 10.7, seed: int = 1,
-                 strain: float = 1.5) -> list:
-    """Fresh-packing cases of the given volume fractions and stresses."""
-    return [StressCase(float(p), float(s), box, seed, strain) for p in phis for s in stresses]
+                 strain: float = 1.5, kn: float = 1e6) -> list:
+    """Fresh-packing cases of the given volume fractions and stresses (contact
+    stiffness ``kn`` [F_v/a])."""
+    return [StressCase(float(p), float(s), box, seed, strain, float(kn))
+            for p in phis for s in stresses]
 
 
 def sweep_cases(phi: float, stresses=STRESSES, box: float = 10.7, seed: int = 1,
@@ -269,6 +271,8 @@ def main(argv=None) -> int:
     ap.add_argument("--strain", type=float, default=1.5)
     ap.add_argument("--chain-strain", type=float, default=None)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--kn", type=float, default=1e6,
+                    help="contact stiffness [F_v/a] of the fresh cases (not of sweeps)")
     ap.add_argument("--inline", action="store_true", help="run in this process")
     ap.add_argument("--force", action="store_true")
     a = ap.parse_args(argv)
@@ -276,7 +280,7 @@ def main(argv=None) -> int:
     for p in a.sweep:  # each sweep starts from the fresh case at the lowest stress
         cases += stress_cases([p], a.stresses, a.box, a.seed, a.strain)
         cases += sweep_cases(p, a.stresses, a.box, a.seed, a.strain, a.chain_strain)
-    cases += stress_cases(a.phis, a.stresses, a.box, a.seed, a.strain)
+    cases += stress_cases(a.phis, a.stresses, a.box, a.seed, a.strain, a.kn)
     cases = [c for c in cases if not (c.name in seen or seen.add(c.name))]
     run_study(cases, a.runs, a.table, scheduler="inline" if a.inline else None,
               workers=1, force=a.force)
