@@ -107,3 +107,15 @@ def test_stress_cases_take_a_contact_stiffness():
     # the default is the earlier study's spring: same scene key as before the option
     (d,) = stress_cases([0.58], [1.5])
     assert d.key() == StressCase(0.58, 1.5).key() and d.kn == 1e6
+
+
+def test_packing_table_rows(tmp_path):
+    from lubdyn.studies.dense_packing import main, packing_row
+
+    ok = packing_row(8.0, True, True, 0.62)
+    assert ok["result"] == "ok" and float(ok["min_gap"]) >= 0.01 and ok["N"] == 51
+    bad = packing_row(8.0, False, True, 0.64)  # walls lower what a thin box holds
+    assert bad["result"] == "fail" and 0.55 < float(bad["reached_phi"]) < 0.64
+    main([str(tmp_path / "p.csv"), "--boxes", "8", "--phis", "0.61"])
+    rows = read_rows(tmp_path / "p.csv")
+    assert len(rows) == 4 and {r["boundary"] for r in rows} == {"periodic", "walls"}
