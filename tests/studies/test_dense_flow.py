@@ -4,7 +4,7 @@ machinery at a compressed packing).
 Default run: the S-shape test's slope and error on analytic cases, the report on
 synthetic tables (one rate-controlled curve with a falling stress, one
 stress-controlled curve), and a tiny run of the study machinery at phi = 0.62.
-Opt-in (slow): two points of the phi = 0.62 curve.
+Opt-in (slow): two points of the phi = 0.60 curve.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import math
 
 import pytest
 
-from lubdyn.studies.dense_flow_report import rate_points, rate_slope, write_report
+from lubdyn.studies.dense_flow_report import classify, rate_points, rate_slope, write_report
 from lubdyn.studies.flow_curve import FLOW_FIELDS, FlowCase, run_study
 from lubdyn.studies.friction_jamming import GDOT, append_row, read_rows
 
@@ -63,7 +63,12 @@ def test_report_on_synthetic_curves(tmp_path):
     assert len(rows) == 9 + 3
     assert {r["control"] for r in rows} == {"rate", "stress"}
     text = (tmp_path / "tables.md").read_text()
-    assert "(falls beyond the errors)" in text and "discontinuous (S-shaped)" in text
+    assert "(falls beyond the errors)" in text and "S-shaped (beyond the errors)" in text
+    # a fall inside wide errors is named as such, not as an S-shape
+    wide = _rate_rows(0.60, [0.0, 0.01, 0.02, inf], [100, 400, 150, 420])
+    for r in wide[1:3]:
+        r["eta_r_last_half_err"] = 300.0
+    assert classify(rate_points(wide)[(0.60, 1)]) == "stress falls within the errors"
     assert (tmp_path / "dense_flow.png").stat().st_size > 0
 
 
@@ -85,16 +90,17 @@ def test_smoke_rate_control_at_phi_062(tmp_path):
 
 
 @pytest.mark.slow
-def test_dense_curve_two_points_at_phi_062(tmp_path):
-    """Two points of the phi = 0.62 curve (box 10.7, N = 124, strain 1): the
-    frictional fraction and the viscosity grow from gdot* = 0.005 to 0.1, and the
-    spring holds (largest load below its capacity in the roughness layer)."""
-    cases = [FlowCase(0.62, g, box=10.7, seed=1, strain=1.0) for g in (0.005, 0.1)]
+def test_dense_curve_thickens_at_phi_060(tmp_path):
+    """Two points of the phi = 0.60 curve of docs/studies/dense_flow (box 10.7,
+    N = 120, strain 1, k_n = 1e7 F_v/a): from the frictionless limit to gdot* = 0.01
+    the frictional fraction and the viscosity grow (117 -> 248 in the study), and
+    the spring holds (largest load below its capacity in the roughness layer)."""
+    cases = [FlowCase(0.60, g, box=10.7, seed=1, strain=1.0, kn=1e7) for g in (0.0, 0.01)]
     run_study(cases, tmp_path / "runs", tmp_path / "cases.csv", scheduler="inline",
               progress=False)
-    lo, hi = rate_points(read_rows(tmp_path / "cases.csv"))[(0.62, 1)]
+    lo, hi = rate_points(read_rows(tmp_path / "cases.csv"))[(0.60, 1)]
     assert lo["status"] == hi["status"] == "completed"
-    assert hi["f"] > lo["f"] and hi["E"] > lo["E"]
+    assert lo["f"] == 0.0 and hi["f"] > 0.3 and hi["E"] > 1.5 * lo["E"]
     assert all(float(p["row"]["contact_load_max"]) < 1.0 for p in (lo, hi))
 
 

@@ -50,7 +50,8 @@ from . import flow_curve_report as fcr
 from . import stress_flow_report as sfr
 from .friction_jamming import read_rows
 
-__all__ = ["rate_slope", "rate_points", "write_report", "markdown_tables", "main"]
+__all__ = ["rate_slope", "rate_points", "classify", "write_report", "markdown_tables",
+           "main"]
 
 FIELDS = ("control", "phi", "curve", "gdot_star", "gdot_star_err", "sigma_star",
           "sigma_star_err", "one_plus_eta_r", "err", "frictional_fraction", "steady",
@@ -78,6 +79,19 @@ def rate_points(rows) -> dict:
             a["slope"], a["slope_err"], a["falls"] = rate_slope(a["g"], a["E"], a["err"],
                                                                 b["g"], b["E"], b["err"])
     return cv
+
+
+def classify(pts: list) -> str:
+    """The flow curve of one phi and seed, with its error bars: ``"S-shaped"`` when
+    the stress falls beyond the errors between neighbouring rates; ``"stress falls
+    within the errors"`` when it falls but not beyond them; else the label of
+    :func:`lubdyn.studies.flow_curve_report.summarise` (which has no errors)."""
+    if any(p.get("falls") for p in pts):
+        return "S-shaped (beyond the errors)"
+    kind = fcr.summarise(pts)["kind"]
+    if fcr.summarise(pts)["stress_falls"]:
+        return "stress falls within the errors"
+    return kind
 
 
 def _num(x, fmt=".4g") -> str:
@@ -149,15 +163,16 @@ def markdown_tables(cv: dict, spts: dict) -> str:
                 f"{fcr._f(r['contact_load_max']):.2g} | {fcr._f(r['min_gap']):.1e} | "
                 f"{fcr._f(r['strain']):.2g} | {state} | {fcr._f(r.get('more_strain')):.2g} | "
                 f"{fcr._f(r['cpu_s']):.0f} |")
-    lines += ["", "| phi | seed | 1 + eta_r frictionless | constant friction | ratio | "
-              "sigma*_half | steepest d ln eta / d ln sigma | stress falls with rate | "
-              "flow curve |", "|---|---|---|---|---|---|---|---|---|"]
+    lines += ["", "| phi | seed | 1 + eta_r frictionless | constant friction | "
+              "steepest d ln eta / d ln sigma | stress falls with rate | beyond the errors | "
+              "flow curve |", "|---|---|---|---|---|---|---|---|"]
     for (phi, seed), pts in cv.items():
         s = fcr.summarise(pts)
         lines.append(f"| {phi:.2f} | {seed} | {s['E_frictionless']:.3g} | "
-                     f"{s['E_friction']:.3g} | {s['ratio']:.2f} | {s['sigma_half']:.3g} | "
-                     f"{s['slope_max']:.2f} | {'yes' if s['stress_falls'] else 'no'} | "
-                     f"{s['kind']} |")
+                     f"{s['E_friction']:.3g} | {s['slope_max']:.2f} | "
+                     f"{'yes' if s['stress_falls'] else 'no'} | "
+                     f"{'yes' if any(p.get('falls') for p in pts) else 'no'} | "
+                     f"{classify(pts)} |")
     if spts:
         lines += ["", sfr.markdown_tables(spts, []).rstrip("\n")]
     return "\n".join(lines) + "\n"
