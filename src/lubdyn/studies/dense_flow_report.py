@@ -232,7 +232,7 @@ def _figure(cv: dict, spts: dict, old_rate: Path, old_stress: Path, path: Path) 
                       fontsize=8)
     axes[1].set_ylabel("gdot* = F_v / F_CL")
     axes[1].set_title("S-shape: the rate falls while the stress grows", fontsize=8)
-    axes[0].legend(fontsize=7, loc="upper left")
+    axes[0].legend(fontsize=7, loc="lower right")
     fig.suptitle("critical load model, mu = 1, bidisperse 1:1.4, Lees-Edwards, N ~ 120",
                  fontsize=9)
     fig.tight_layout()
