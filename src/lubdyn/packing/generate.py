@@ -43,9 +43,9 @@ import numpy as np
 
 from ..box import Box
 from ..errors import SceneError
+from .compress import PHI_PRECOMPRESS, RELAX_PASSES, compress, relax
 from .gaps import min_surface_gap, min_wall_gap
 from .overlap import _apply, _overlap_pass
-from .compress import PHI_PRECOMPRESS, RELAX_PASSES, compress, relax
 from .radii import _SPHERE, PHI_GROWTH, _resolve_radii
 
 # Growth schedule (per pass) and the overlap tolerance below which growth goes on.
