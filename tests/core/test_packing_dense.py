@@ -89,7 +89,9 @@ def test_compression_backtracks_to_the_last_overlap_free_state():
     # two spheres of radius 1 on a line along a periodic x of length L: the full radii
     # need a centre distance >= 2.01 (gap 0.01); L = 4.3 allows it, L = 4.0 (distance at
     # most 2) does not, and the compression stops below 1 at an overlap-free state
-    geom_of = (lambda L: (0.01, np.array([L, 8.0, 8.0]), True, np.zeros(2), np.full(2, 8.0)))
+    def geom_of(L):
+        return (0.01, np.array([L, 8.0, 8.0]), True, np.zeros(2), np.full(2, 8.0))
+
     a = np.ones(2)
     for L, full in [(4.3, True), (4.0, False)]:
         pos = np.array([[0.5, 4.0, 4.0], [2.5, 4.0, 4.0]])

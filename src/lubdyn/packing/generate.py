@@ -108,8 +108,8 @@ def generate_packing(box: Box, phi: float | None = None, n: int | None = None,
     SceneError
         ``particles.phi`` for phi outside (0, PHI_MAX], N < 1, a fraction not
         reached within ``max_iter`` passes or, above 0.60, one the compression
-        cannot reach (the message names the fraction it reached); ``particles.n`` / ``particles.radii``
-        for invalid counts or radii; ``box.lengths`` for a box too thin for the
+        cannot reach (the message names the fraction it reached); ``particles.n`` /
+        ``particles.radii`` for invalid counts or radii; ``box.lengths`` for a box too thin for the
         spheres (Lz < 2a + 2 wall_gap) or with a periodic length below
         ``2 (2 a_max + min_gap)`` (minimum image would be ambiguous).
     """
