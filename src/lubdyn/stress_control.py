@@ -11,7 +11,7 @@ reported by the stress observables (as for rate control).
 
 Walls (:class:`StressWalls`)
     The walls are massless: the x-force on each balances the imposed traction
-    (the two balances and their 2x2 solution are in :mod:`lubdyn.stress_walls`).
+    (the two balances and their 2x2 solution are in ``lubdyn.stress_walls``).
     Inside the iterated semi-implicit step the two wall velocities are two more
     unknowns of the Gauss-Seidel iteration: after each pass over the wall pairs
     (:meth:`StressControl.wall_pass`) they are set to the solution of the two
