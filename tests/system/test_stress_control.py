@@ -308,8 +308,13 @@ def test_lees_edwards_stress_works_with_an_explicit_integrator():
     assert sim.state.le_offset == pytest.approx(5e-3 * 0.5 / ETA * 12.0, rel=1e-12)
 
 
-def test_lees_edwards_resume_is_bit_identical(tmp_path):
-    d = _le_scene({"shear_stress": 1.0}, steps=120)
+@pytest.mark.parametrize("flow", [{}, {"stress_filter_strain": 0.005},
+                                  {"stress_average": "last_step"}],
+                         ids=["two_steps", "filter", "last_step"])
+def test_lees_edwards_resume_is_bit_identical(tmp_path, flow):
+    """The feedback's memory (last viscosities, filtered viscosity, integral term) is
+    in the checkpoint: a resumed run is bit for bit the uninterrupted one."""
+    d = _le_scene({"shear_stress": 1.0, **flow}, steps=120)
     d["output"].update(checkpoint_every=40, trajectory_every=0)
     scene = write_scene(tmp_path / "le.toml", d)
     full, part = tmp_path / "full", tmp_path / "part"

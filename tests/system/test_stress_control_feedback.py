@@ -9,13 +9,10 @@ import pytest
 
 from lubdyn import LeesEdwards
 from lubdyn.errors import SceneError
-from lubdyn.io import load_state
-from lubdyn.runner import run_scene
 from lubdyn.scene import build_simulation, load_scene
 from lubdyn.stress_feedback import filter_weight, next_rate
 from lubdyn.studies.stress_alternation import _record, series_row
 from lubdyn.studies.stress_flow import StressCase
-from test_cli import write_scene
 from test_stress_control import ETA, _le_scene
 
 NAN = math.nan
@@ -205,21 +202,3 @@ def test_python_arguments_validate():
         LeesEdwards.stress_controlled(1.0, ETA, average="median")
     with pytest.raises(ValueError, match="filter_strain"):
         LeesEdwards.stress_controlled(1.0, ETA, filter_strain=math.inf)
-
-
-@pytest.mark.parametrize("flow", [{"stress_filter_strain": 0.005},
-                                  {"stress_average": "two_steps"}])
-def test_resume_with_the_filter_is_bit_identical(tmp_path, flow):
-    """The filter's memory (last viscosity, filtered viscosity, integral term) is in
-    the checkpoint: a resumed run is bit for bit the uninterrupted one."""
-    d = _le_scene({"shear_stress": 1.0, **flow}, steps=120)
-    d["output"].update(checkpoint_every=40, trajectory_every=0)
-    scene = write_scene(tmp_path / "le.toml", d)
-    full, part = tmp_path / "full", tmp_path / "part"
-    run_scene(scene, full, progress=False)
-    run_scene(scene, part, progress=False, until_step=60)
-    run_scene(scene, part, progress=False, resume=True)
-    assert (full / "observables.csv").read_bytes() == (part / "observables.csv").read_bytes()
-    a, _, _ = load_state(full / "final_state.npz")
-    b, _, _ = load_state(part / "final_state.npz")
-    assert np.array_equal(a.positions, b.positions) and a.le_offset == b.le_offset

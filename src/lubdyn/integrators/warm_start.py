@@ -35,24 +35,26 @@ import numpy as np
 from ..kernels.schedule import piece, schedule
 
 
-@nb.njit(cache=True)
-def carry_pair_impulses(n_old, old_i, old_j, old_rec, n_new, new_i, new_j, n_particles,
-                        new_rec):
-    """Copy the record ``old_rec[k]`` of each old pair (i, j) to the new pair with the
-    same particles; new pairs without a match get zeros. Returns the number matched.
-
-    A record is the pair's linear impulse on i and (with rotation) its torque
-    impulse (see :func:`record_pair_impulses`); a match in the other orientation
-    (new pair (j, i)) gets both negated."""
+@nb.njit(cache=True, inline="always")
+def _pair_chains(n_old, old_i, n_particles):
+    """Per-particle linked lists of the old pairs: ``head[i]`` the last old pair with
+    first particle i, ``nxt[k]`` the one before pair k (-1: none)."""
     head = np.full(n_particles, -1, np.int64)
     nxt = np.empty(max(n_old, 1), np.int64)
     for k in range(n_old):
         i = old_i[k]
         nxt[k] = head[i]
         head[i] = k
+    return head, nxt
+
+
+@nb.njit(cache=True, inline="always")
+def _carry_range(lo, hi, head, nxt, old_j, old_rec, new_i, new_j, new_rec):
+    """The records of new pairs ``lo:hi`` (see :func:`carry_pair_impulses`); returns
+    how many were matched."""
     ncol = new_rec.shape[1]
     found = 0
-    for k in range(n_new):
+    for k in range(lo, hi):
         i = new_i[k]
         j = new_j[k]
         m = head[i]
@@ -72,6 +74,19 @@ def carry_pair_impulses(n_old, old_i, old_j, old_rec, n_new, new_i, new_j, n_par
             for c in range(ncol):
                 new_rec[k, c] = 0.0
     return found
+
+
+@nb.njit(cache=True)
+def carry_pair_impulses(n_old, old_i, old_j, old_rec, n_new, new_i, new_j, n_particles,
+                        new_rec):
+    """Copy the record ``old_rec[k]`` of each old pair (i, j) to the new pair with the
+    same particles; new pairs without a match get zeros. Returns the number matched.
+
+    A record is the pair's linear impulse on i and (with rotation) its torque
+    impulse (see :func:`record_pair_impulses`); a match in the other orientation
+    (new pair (j, i)) gets both negated."""
+    head, nxt = _pair_chains(n_old, old_i, n_particles)
+    return _carry_range(0, n_new, head, nxt, old_j, old_rec, new_i, new_j, new_rec)
 
 
 @nb.njit(cache=True)
@@ -149,35 +164,11 @@ def carry_pair_impulses_parallel(nt, n_old, old_i, old_j, old_rec, n_new, new_i,
     """:func:`carry_pair_impulses` with the lookups of ``nt`` equal pieces of the new
     pairs at once (each new record depends only on the old list: the same result
     for any ``nt``)."""
-    head = np.full(n_particles, -1, np.int64)
-    nxt = np.empty(max(n_old, 1), np.int64)
-    for k in range(n_old):
-        i = old_i[k]
-        nxt[k] = head[i]
-        head[i] = k
-    ncol = new_rec.shape[1]
+    head, nxt = _pair_chains(n_old, old_i, n_particles)
     found = np.zeros(max(nt, 1), np.int64)
     for t in nb.prange(nt):
         lo, hi = piece(0, n_new, t, nt)
-        for k in range(lo, hi):
-            i = new_i[k]
-            j = new_j[k]
-            m = head[i]
-            while m >= 0 and old_j[m] != j:
-                m = nxt[m]
-            sign = 1.0
-            if m < 0:
-                sign = -1.0
-                m = head[j]
-                while m >= 0 and old_j[m] != i:
-                    m = nxt[m]
-            if m >= 0:
-                for c in range(ncol):
-                    new_rec[k, c] = sign * old_rec[m, c]
-                found[t] += 1
-            else:
-                for c in range(ncol):
-                    new_rec[k, c] = 0.0
+        found[t] = _carry_range(lo, hi, head, nxt, old_j, old_rec, new_i, new_j, new_rec)
     return found.sum()
 
 

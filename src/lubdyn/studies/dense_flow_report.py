@@ -154,9 +154,7 @@ def markdown_tables(cv: dict, spts: dict) -> str:
             r = p["row"]
             sl = ("" if "slope" not in p else f"{p['slope']:+.2f} ± {p['slope_err']:.2f}"
                   + (" (falls beyond the errors)" if p["falls"] else ""))
-            state = "yes" if p["steady"] else "no"
-            if p["status"] != "completed":
-                state = f"{p['status']}: {r.get('error', '')}"
+            state = fcr.steady_cell(p)
             lines.append(
                 f"| {phi:.2f} | {seed} | {p['g']:g} | {p['E']:.3g} ± {p['err']:.2g} | "
                 f"{p['sigma']:.3g} | {p['f']:.2f} | {sl} | "

@@ -46,7 +46,7 @@ import sys
 from itertools import pairwise
 from pathlib import Path
 
-__all__ = ["local_slope", "wyart_cates", "curves", "summarise", "write_report",
+__all__ = ["local_slope", "wyart_cates", "curves", "summarise", "steady_cell", "write_report",
            "markdown_tables", "main"]
 
 
@@ -208,6 +208,14 @@ def _plot(folder: Path, cv: dict, summ: dict) -> None:
     plt.close(fig)
 
 
+
+def steady_cell(p: dict) -> str:
+    """The "steady" cell of a point's table row: yes / no, or the run's status and
+    error when it did not complete."""
+    if p["status"] != "completed":
+        return f"{p['status']}: {p['row'].get('error', '')}"
+    return "yes" if p["steady"] else "no"
+
 def markdown_tables(folder) -> str:
     """The tables of docs/friction.md from the folder's cases.csv."""
     from .friction_jamming import read_rows
@@ -223,9 +231,7 @@ def markdown_tables(folder) -> str:
         for p in pts:
             wc = wyart_cates(s["E_frictionless"], s["E_friction"], p["f"])
             r = p["row"]
-            state = "yes" if p["steady"] else "no"
-            if p["status"] != "completed":
-                state = f"{p['status']}: {r.get('error', '')}"
+            state = steady_cell(p)
             fcl = _f(r.get("f_cl_over_fv"))
             lines.append(
                 f"| {phi:.2f} | {seed} | {p['g']:g} | {fcl:.3g} | {r['N']} | {_f(r['strain']):.2g} "
