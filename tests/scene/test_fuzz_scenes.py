@@ -4,7 +4,8 @@ Every case must end in one of two ways: the scene is valid and the run completes
 (exit 0, summary.json says completed), or ``lubdyn run`` exits non-zero with a
 single ``lubdyn: error:`` paragraph on stderr, no traceback, and no output folder
 that looks like a finished run. An escaping exception, a hang (guarded by an
-alarm) or any other exit fails the test. The number of cases tried is printed and
+alarm on the case's own CPU time, with a wall-clock backstop) or any other exit
+fails the test. The number of cases tried is printed and
 written to ``tests/.fuzz_count``.
 """
 
@@ -31,7 +32,12 @@ from lubdyn.cli import main
 from lubdyn.scene import load_scene
 from lubdyn.testing import example_scene
 
-CASE_SECONDS = 30          # a case running longer than this counts as a hang
+#: a case using more CPU time than this counts as a hang. CPU time of this process,
+#: not wall time: other jobs on a loaded machine must not turn a case into a hang.
+CASE_SECONDS = 30
+#: a case running longer than this on the wall clock counts as a hang too (one that
+#: waits instead of computing)
+CASE_WALL_SECONDS = 300
 COUNTS: dict[str, int] = {}
 OUTCOMES: dict[str, int] = {}
 
@@ -199,7 +205,9 @@ class Hang(BaseException):
 
 
 def _alarm(signum, frame):
-    raise Hang(f"a case ran longer than {CASE_SECONDS} s")
+    which = "CPU" if signum == signal.SIGPROF else "wall-clock"
+    limit = CASE_SECONDS if signum == signal.SIGPROF else CASE_WALL_SECONDS
+    raise Hang(f"a case ran longer than {limit} s of {which} time")
 
 
 def run_case(scene_text: str | None, files: dict[str, bytes], label: str) -> str:
@@ -218,20 +226,23 @@ def run_case(scene_text: str | None, files: dict[str, bytes], label: str) -> str
             return "skipped"
         out = tmp / "out"
         err, std = io.StringIO(), io.StringIO()
-        old = signal.signal(signal.SIGALRM, _alarm)
-        signal.setitimer(signal.ITIMER_REAL, CASE_SECONDS)
-        t0 = time.perf_counter()
+        old_alrm = signal.signal(signal.SIGALRM, _alarm)
+        old_prof = signal.signal(signal.SIGPROF, _alarm)
+        signal.setitimer(signal.ITIMER_REAL, CASE_WALL_SECONDS)
+        signal.setitimer(signal.ITIMER_PROF, CASE_SECONDS)
+        t0 = time.process_time()
         try:
             with contextlib.redirect_stderr(err), contextlib.redirect_stdout(std):
                 rc = main(["run", str(scene), "--out", str(out), "--steps", "5",
                            "--no-progress"])
-        except Hang:
-            raise AssertionError(f"hang: the case did not finish in {CASE_SECONDS} s:\n"
-                                 f"{scene_text}") from None
+        except Hang as exc:
+            raise AssertionError(f"hang: {exc}:\n{scene_text}") from None
         finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
             signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, old)
-        elapsed = time.perf_counter() - t0
+            signal.signal(signal.SIGPROF, old_prof)
+            signal.signal(signal.SIGALRM, old_alrm)
+        elapsed = time.process_time() - t0
         stderr = err.getvalue()
         summary = None
         if (out / "summary.json").exists():
@@ -288,6 +299,20 @@ def report_count():
     print(f"\nfuzz cases tried: {total} {COUNTS} outcomes {OUTCOMES}")
     with contextlib.suppress(OSError):
         (Path(__file__).parent / ".fuzz_count").write_text(text + "\n")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def compiled_kernels():
+    """Run the base scene once, untimed, so that compiling the kernels (or loading
+    them from numba's cache: tens of CPU seconds when the cache is cold) is not
+    counted against the first case's budget."""
+    with tempfile.TemporaryDirectory(prefix="lubdyn-fuzz-warm-") as tmp:
+        scene = Path(tmp) / "scene.toml"
+        scene.write_text(tomli_w.dumps(base_scene()))
+        with contextlib.redirect_stderr(io.StringIO()), \
+                contextlib.redirect_stdout(io.StringIO()):
+            main(["run", str(scene), "--out", str(Path(tmp) / "out"), "--steps", "1",
+                  "--no-progress"])
 
 
 FUZZ = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow,
