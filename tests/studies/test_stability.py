@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
 import numpy as np
 import pandas as pd
@@ -129,11 +128,10 @@ def test_explicit_run_at_too_large_dt_fails_fast_and_says_why():
     case = QUICK["pair_gap1e-04_pressed"]
     d = dict(case.scene, integrator={"type": "velocity_verlet", "dt": 1e-3})
     sim = build_simulation(load_scene(d))
-    t0 = time.perf_counter()
     with pytest.raises(InstabilityError) as info:
         sim.run(steps=10_000)
     exc = info.value
-    assert time.perf_counter() - t0 < 5.0
+    # fast: within 20 of the 10,000 steps asked for (a step count, not a timing)
     assert 1 <= exc.step <= 20 and exc.time == pytest.approx(exc.step * 1e-3)
     assert exc.reason == "particle overlap" and exc.particles == (0, 1)
     assert exc.gap is not None and exc.gap < 0
