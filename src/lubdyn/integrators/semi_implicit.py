@@ -29,12 +29,16 @@ import numpy as np
 
 from ..kernels.forces import max_stiffness, max_stiffness_parallel, max_wall_stiffness
 from ..units import Param
+from .anderson import Anderson
 from .base import Integrator, StepInfo
 from .contact_step import contact_kicks, solve_slip
 from .motion import advance_le_offset, advance_positions, le_params
 from .pass_control import CONTROLS, FixedControl, MonitoredControl, PassControl
 from .velocity_solve import converged, solve_lagged, solve_passes
 from .warm_start import warm_start_for
+
+#: accelerations of the iterated step (``lubdyn.integrators.anderson``)
+ACCELERATIONS = ("none", "anderson")
 
 
 class SemiImplicit(Integrator):
@@ -92,6 +96,17 @@ class SemiImplicit(Integrator):
         runs at dt 2e-2 within the cold replicas' errors). Where it does not apply
         (an adaptive control, ``n_sweep > 1`` or ``iterations = 1``) every step
         starts from zero and ``warm_start`` reads False.
+    acceleration : ``"anderson"`` or ``"none"``: Anderson acceleration (type II,
+        with a restart safeguard; :mod:`lubdyn.integrators.anderson`) of the
+        iterated Gauss-Seidel passes, or the plain iteration. Default (None):
+        ``"anderson"`` when a law has frictional contacts (``mu > 0``, set at
+        :meth:`setup`; 1.5-2.3x fewer passes and 1.05-1.7x less CPU on the dense
+        frictional boxes), ``"none"`` otherwise (on the Table 3 case it saves 11 %
+        of the passes and costs more than it saves; docs/performance.md). Reads
+        ``"none"`` where it does not apply (``iterations = 1``, stress-controlled
+        walls).
+    anderson_memory : Anderson memory m, the number of past pass results mixed
+        (default 3).
 
     Examples
     --------
@@ -101,6 +116,8 @@ class SemiImplicit(Integrator):
     ('fixed', 30, 1.4, 0.5, True)
     """
 
+    #: Anderson memory m when ``acceleration = "anderson"``
+    DEFAULT_ANDERSON_MEMORY = 3
     #: Gauss-Seidel iterations of the default (fixed-control) iterated step
     DEFAULT_ITERATIONS = 30
     #: the same with frictional contacts (a law with ``mu > 0``): sticking contacts
@@ -129,6 +146,10 @@ class SemiImplicit(Integrator):
         "gap_aware": Param("boolean", "iterate until the gap limiter would not act"),
         "warm_start": Param("boolean", "start the iteration from the previous step's "
                             "impulses"),
+        "acceleration": Param("choice", "acceleration of the iteration (default: "
+                              "anderson with frictional contacts, else none)",
+                              choices=ACCELERATIONS),
+        "anderson_memory": Param("integer", "Anderson memory m (default 3)", low=1),
     }
 
     def __init__(self, dt: float, tolerance: float = 1e-3, max_sweeps: int = 1024,
@@ -137,7 +158,8 @@ class SemiImplicit(Integrator):
                  max_interval: int = 64, velocity_scale: float | None = None,
                  gap_limit: float = 0.5, iterations: int | None = None,
                  iteration_tolerance: float | None = None, relaxation: float = 1.4,
-                 gap_aware: bool = True, warm_start: bool = True):
+                 gap_aware: bool = True, warm_start: bool = True,
+                 acceleration: str | None = None, anderson_memory: int | None = None):
         super().__init__(dt)
         for name, value in (("tolerance", tolerance), ("picard_tolerance", picard_tolerance),
                             ("iteration_tolerance", iteration_tolerance),
@@ -195,6 +217,34 @@ class SemiImplicit(Integrator):
         self.warm_start = bool(warm_start)
         self._warm = warm_start_for(self)
         self.warm_start = self._warm is not None  # what the step does (describe, summary)
+        if acceleration is not None and acceleration not in ACCELERATIONS:
+            raise ValueError(f"unknown acceleration {acceleration!r}; use one of "
+                             f"{list(ACCELERATIONS)}")
+        if anderson_memory is not None and int(anderson_memory) < 1:
+            raise ValueError(f"anderson_memory must be >= 1, got {anderson_memory!r}")
+        self._acceleration = acceleration  # None: the automatic choice (setup)
+        self.anderson_memory = (int(anderson_memory) if anderson_memory is not None
+                                else self.DEFAULT_ANDERSON_MEMORY)
+        self.acceleration = "none"
+        self._anderson = None
+        self._choose_acceleration(frictional=False, wall_control=False)
+
+    def _choose_acceleration(self, frictional: bool, wall_control: bool) -> None:
+        """What the iteration runs: Anderson mixing only when iterating (more than one
+        iteration), not with stress-controlled walls (their velocities are unknowns
+        outside the mixed state); the automatic choice is Anderson with frictional
+        contacts (where it needs 1.5-2.3x fewer passes) and plain iteration otherwise
+        (docs/performance.md, "Anderson acceleration")."""
+        want = self._acceleration
+        if want is None:
+            want = "anderson" if frictional else "none"
+        if want == "anderson" and self.iterations > 1 and not wall_control:
+            self.acceleration = "anderson"
+            if self._anderson is None or self._anderson.memory != self.anderson_memory:
+                self._anderson = Anderson(self.anderson_memory)
+        else:
+            self.acceleration = "none"
+            self._anderson = None
 
     def setup(self, model, state) -> None:
         """Set the absolute floor of the pass-control norms: ``1e-6`` of a velocity
@@ -206,9 +256,9 @@ class SemiImplicit(Integrator):
             scale = abs(b.input_shear_rate(state.box.lengths[2])) * state.box.lengths[2] / 2 \
                 if b is not None else 0.0
         self.control.velocity_floor = 1e-6 * float(scale) * np.sqrt(state.n)
+        frictional = any(getattr(it, "mu", 0.0) > 0.0
+                         for it in getattr(model, "kick_laws", ()))
         if self._auto_iterations:
-            frictional = any(getattr(it, "mu", 0.0) > 0.0
-                             for it in getattr(model, "kick_laws", ()))
             self.iterations = (self.DEFAULT_FRICTIONAL_ITERATIONS if frictional
                                else self.DEFAULT_ITERATIONS)
         b = model.boundary
@@ -220,6 +270,9 @@ class SemiImplicit(Integrator):
                                                                       1e-300)
         if self._warm is not None:
             self._warm.clear()  # a new simulation starts from zero impulses
+        self._choose_acceleration(
+            frictional=frictional,
+            wall_control=getattr(model.boundary, "wall_control", None) is not None)
 
     def remedy(self) -> str:
         if self.iterations > 1:
@@ -238,7 +291,8 @@ class SemiImplicit(Integrator):
                 "implicit_repulsion": self.implicit_repulsion, "gap_limit": self.gap_limit,
                 "iterations": self.iterations, "iteration_tolerance": self.iteration_tolerance,
                 "relaxation": self.relaxation, "gap_aware": self.gap_aware,
-                "warm_start": self.warm_start}
+                "warm_start": self.warm_start, "acceleration": self.acceleration,
+                "anderson_memory": self.anderson_memory}
 
     def state_dict(self) -> dict:
         d = {"control": self.control.state_dict()}

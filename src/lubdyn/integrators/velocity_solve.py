@@ -9,11 +9,13 @@ accelerations ``accel`` (and pair torques ``alpha``), then one Gauss-Seidel pass
 over-relaxed block Gauss-Seidel iteration of the coupled backward-Euler system,
 optionally started from the previous step's impulses
 (:mod:`lubdyn.integrators.warm_start`), until :func:`converged` (and, gap-aware,
-until the gap limiter would not act). When the gap-aware iteration ends with the
-limiter still acting and a gap about to fall below the floor ``si.gap_floor``
-[length], plain (``omega = 1``) Gauss-Seidel passes follow (:func:`resolve_plain`):
-an over-relaxed iterate leaves each pair a velocity error of the order of the
-iteration tolerance, far larger than ``gap / dt`` at such gaps, so the limiter
+until the gap limiter would not act); with ``si._anderson`` set (``acceleration =
+"anderson"``) each iterate that has not converged is Anderson-mixed with the
+previous pass results (:mod:`lubdyn.integrators.anderson`). When the gap-aware
+iteration ends with the limiter still acting and a gap about to fall below the
+floor ``si.gap_floor`` [length], plain (``omega = 1``) Gauss-Seidel passes follow
+(:func:`resolve_plain`): an over-relaxed iterate leaves each pair a velocity error
+of the order of the iteration tolerance, far larger than ``gap / dt`` at such gaps, so the limiter
 would halve the gap every step until it rounds to zero; the plain pass solves the
 pair exactly and the stiff repulsion opens the gap again. The gap-limiter
 projection follows.
@@ -66,6 +68,7 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
     wall_ctl = getattr(model.boundary, "wall_control", None)  # stress-controlled walls
     if wall_ctl is not None:
         wall_ctl.start_solve(model, v)
+    acc = getattr(si, "_anderson", None) if (iterate and wall_ctl is None) else None
     for _ in range(n):
         last_b = np.inf  # certified bound of the last dry pass that would act
         if accel is not None:
@@ -81,6 +84,10 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
                 else None
             warm.seed(g, gn, wl, wn, store, wstore, v, w, inv_m, state.inv_i, nt, sched)
         first = 0 if warm is not None else 1  # a seeded state may converge at once
+        if acc is not None:
+            state_arrays = [v] if w is None else [v, w]
+            acc.begin(state_arrays + [store, wstore], len(state_arrays),
+                      (si._iter_vscale, si._iter_wscale))
         cap = si.iterations
         it = -1
         while it + 1 < cap:
@@ -113,6 +120,8 @@ def solve_passes(si, n, state, model, v0, w0, lookahead, accumulate, accel=None,
                     dry_bound = b  # these velocities need no projection
             if done:
                 break
+            if acc is not None and it + 1 < cap:
+                acc.after()  # the next iterate: Anderson-mixed (lubdyn.integrators.anderson)
         # last_b is finite only after a gap-aware dry pass that would act (so only
         # when iterating, where dry_bound is defined)
         if last_b < si.gap_floor and dry_bound is None:
