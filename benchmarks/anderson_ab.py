@@ -3,8 +3,9 @@ against Anderson-accelerated (and momentum-weighted) passes, in one process.
 
 Cases: the frictional Lees-Edwards boxes of the slow stability test
 (``friction_phi0.52_L8`` at dt 5e-3, ``friction_phi0.56_L8`` at dt 2e-3, as the
-stability rung builds them: cold start, the frictional cap of 120 iterations) and
-the developed Table 3 state at dt 2e-2 (``examples/table3_fast.toml`` from
+stability rung builds them: cold start, the frictional cap of 120 iterations; the
+phi 0.52 box at box 12 as ``f052L12``; ``c052mu0``/``c056mu0`` the same boxes with
+``mu = 0``, cap 30) and the developed Table 3 state at dt 2e-2 (``examples/table3_fast.toml`` from
 ``--state``, warm start, cap 30). Each case runs ``--warmup`` plain steps; from that
 state every variant runs ``--steps`` steps, variants interleaved for ``--rounds``
 rounds (each leg from a copy of the same state), and reports the CPU ms per step
@@ -34,14 +35,18 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def frictional_sim(name: str, dt: float, quick: bool = True):
+def frictional_sim(name: str, dt: float, quick: bool = True, mu: float | None = None):
     from lubdyn.scene import build_simulation, load_scene
     from lubdyn.studies import stability as S
     from lubdyn.studies.stability_rungs import initial_state, rung_scene
 
     case = S.case_by_name(name, quick=quick)
-    sim = build_simulation(load_scene(rung_scene(case, "si_iterated", dt)),
-                           state=initial_state(case).copy())
+    d = rung_scene(case, "si_iterated", dt)
+    if mu is not None:  # the same contact law with another friction coefficient
+        for law in d["interactions"]:
+            if law["type"] == "contact":
+                law["mu"] = mu
+    sim = build_simulation(load_scene(d), state=initial_state(case).copy())
     return sim
 
 
@@ -67,6 +72,7 @@ def set_variant(sim, variant: dict) -> None:
     si = sim.integrator
     kind = variant["kind"]
     si._anderson = Anderson(variant["memory"]) if kind == "anderson" else None
+    si.acceleration = "anderson" if kind == "anderson" else "none"
     if "tolerance" in variant:
         si.iteration_tolerance = variant["tolerance"]
     if "iterations" in variant:
@@ -180,6 +186,10 @@ def main(argv=None) -> int:
             sim = frictional_sim("friction_phi0.52_L8", 5e-3)
         elif c == "f056":
             sim = frictional_sim("friction_phi0.56_L8", 2e-3)
+        elif c == "c052mu0":  # the phi 0.52 box's contacts without friction
+            sim = frictional_sim("friction_phi0.52_L8", 5e-3, mu=0.0)
+        elif c == "c056mu0":
+            sim = frictional_sim("friction_phi0.56_L8", 2e-3, mu=0.0)
         elif c == "f052L12":
             sim = frictional_sim("friction_phi0.52_L12", 5e-3, quick=False)
         elif c == "t3":

@@ -204,7 +204,9 @@ def _after_one_step(scene):
     return sim.integrator
 
 
-def test_frictional_scenes_default_to_it_and_none_switches_it_off():
+def test_scenes_with_contacts_default_to_it_and_none_switches_it_off():
+    """With a contact law (frictional, or mu = 0: one solver along a critical-load
+    flow curve) the default is Anderson; without one, and with "none", plain."""
     fr = example_scene("lees_edwards", size=8, phi=0.5, seed=2, observables=None,
                        contact={"kn": 1e5, "mu": 1.0, "delta_c": 1e-2},
                        integrator={"type": "semi_implicit", "dt": 2e-3}, steps=1)
@@ -215,4 +217,7 @@ def test_frictional_scenes_default_to_it_and_none_switches_it_off():
     smooth = example_scene("lees_edwards", size=8, phi=0.5, seed=2, observables=None,
                            contact={"kn": 1e5, "mu": 0.0, "delta_c": 1e-2},
                            integrator={"type": "semi_implicit", "dt": 2e-3}, steps=1)
-    assert _after_one_step(smooth).acceleration == "none"
+    assert _after_one_step(smooth).acceleration == "anderson"
+    bare = example_scene("lees_edwards", size=8, phi=0.5, seed=2, observables=None,
+                         integrator={"type": "semi_implicit", "dt": 2e-3}, steps=1)
+    assert _after_one_step(bare).acceleration == "none"

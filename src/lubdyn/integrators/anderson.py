@@ -29,9 +29,10 @@ The kernel (:func:`mix`) keeps the last ``m`` pass results and their velocity
 changes in rings and solves the equivalent form ``min |f_k + sum_i gamma_i (f_i -
 f_k)|``, ``x_{k+1} = (1 - sum_i gamma_i) G(x_k) + sum_i gamma_i G(x_i)``, by the
 normal equations of the ``m x m`` Gram matrix (Tikhonov-regularised at
-``REGULARISATION`` of its trace); one mixing step reads the state ``m + 1`` times
-and writes it twice, about a third of a pass. :class:`AndersonReference` is the
-plain NumPy reference the tests compare it with.
+``REGULARISATION`` of its trace); one mixing step sweeps over the state and the
+``m`` stored results ``m`` times (one fused sweep for the oldest, then one axpy per
+other result), which costs about 0.35-0.4 of a pass (docs/performance.md).
+:class:`AndersonReference` is the plain NumPy reference the tests compare it with.
 """
 
 from __future__ import annotations

@@ -99,9 +99,11 @@ class SemiImplicit(Integrator):
     acceleration : ``"anderson"`` or ``"none"``: Anderson acceleration (type II,
         with a restart safeguard; :mod:`lubdyn.integrators.anderson`) of the
         iterated Gauss-Seidel passes, or the plain iteration. Default (None):
-        ``"anderson"`` when a law has frictional contacts (``mu > 0``, set at
-        :meth:`setup`; 1.5-2.3x fewer passes and 1.05-1.7x less CPU on the dense
-        frictional boxes), ``"none"`` otherwise (on the Table 3 case it saves 11 %
+        ``"anderson"`` when the scene has contact laws (set at :meth:`setup`;
+        with friction 1.5-2.3x fewer passes and 1.07-1.7x less CPU on the dense
+        frictional boxes; with ``mu = 0`` about 10 % more CPU, but one solver along a
+        critical-load flow curve, whose frictionless limit stays the ``mu = 0`` run
+        to the last digit), ``"none"`` otherwise (on the Table 3 case it saves 1-14 %
         of the passes and costs more than it saves; docs/performance.md). Reads
         ``"none"`` where it does not apply (``iterations = 1``, stress-controlled
         walls).
@@ -147,7 +149,7 @@ class SemiImplicit(Integrator):
         "warm_start": Param("boolean", "start the iteration from the previous step's "
                             "impulses"),
         "acceleration": Param("choice", "acceleration of the iteration (default: "
-                              "anderson with frictional contacts, else none)",
+                              "anderson with contact laws, else none)",
                               choices=ACCELERATIONS),
         "anderson_memory": Param("integer", "Anderson memory m (default 3)", low=1),
     }
@@ -227,17 +229,17 @@ class SemiImplicit(Integrator):
                                 else self.DEFAULT_ANDERSON_MEMORY)
         self.acceleration = "none"
         self._anderson = None
-        self._choose_acceleration(frictional=False, wall_control=False)
+        self._choose_acceleration(contacts=False, wall_control=False)
 
-    def _choose_acceleration(self, frictional: bool, wall_control: bool) -> None:
+    def _choose_acceleration(self, contacts: bool, wall_control: bool) -> None:
         """What the iteration runs: Anderson mixing only when iterating (more than one
         iteration), not with stress-controlled walls (their velocities are unknowns
-        outside the mixed state); the automatic choice is Anderson with frictional
-        contacts (where it needs 1.5-2.3x fewer passes) and plain iteration otherwise
+        outside the mixed state); the automatic choice is Anderson with contact laws
+        (with friction it needs 1.5-2.3x fewer passes) and plain iteration otherwise
         (docs/performance.md, "Anderson acceleration")."""
         want = self._acceleration
         if want is None:
-            want = "anderson" if frictional else "none"
+            want = "anderson" if contacts else "none"
         if want == "anderson" and self.iterations > 1 and not wall_control:
             self.acceleration = "anderson"
             if self._anderson is None or self._anderson.memory != self.anderson_memory:
@@ -271,7 +273,7 @@ class SemiImplicit(Integrator):
         if self._warm is not None:
             self._warm.clear()  # a new simulation starts from zero impulses
         self._choose_acceleration(
-            frictional=frictional,
+            contacts=bool(getattr(model, "kick_laws", ())),
             wall_control=getattr(model.boundary, "wall_control", None) is not None)
 
     def remedy(self) -> str:
