@@ -1,6 +1,6 @@
 """Anderson acceleration of the iterated semi-implicit step's Gauss-Seidel passes.
 
-The iterated step (:mod:`lubdyn.integrators.velocity_solve`) is a fixed-point
+The iterated step (``lubdyn.integrators.velocity_solve``) is a fixed-point
 iteration ``x -> G(x)``: one over-relaxed block Gauss-Seidel pass over the pairs
 and the wall pairs, on the solver state ``x = (V, w, P, P_wall)``, the velocities
 [length/time], angular velocities [1/time] and the stored pair and wall impulses
@@ -185,8 +185,8 @@ def mix(arrs, bounds, n_res, scales, x_res, f, G, F, meta, last_norm, gram, rhs)
 class Anderson:
     """Anderson (type II) mixer for the velocity solve; ``memory`` past pass results.
 
-    Call :meth:`begin` with the state arrays at the start of each sub-step's
-    iteration and :meth:`after` after each pass that did not converge; it writes
+    Call ``begin`` with the state arrays at the start of each sub-step's
+    iteration and ``after`` after each pass that did not converge; it writes
     the next iterate into the arrays in place. The first ``n_res`` arrays (the
     velocities) carry the residual, each scaled by one over its entry of ``scales``
     (1 where that is 0).
