@@ -20,11 +20,13 @@ from lubdyn.studies.stress_flow import (
     STRESS_FIELDS,
     StressCase,
     e_ref,
+    eref_map,
+    main,
     run_study,
     stress_cases,
     sweep_cases,
 )
-from lubdyn.studies.stress_flow_report import hysteresis, points, slope, write_report
+from lubdyn.studies.stress_flow_report import compare, hysteresis, points, slope, write_report
 from lubdyn.studies.stress_flow_rows import window_rate
 
 
@@ -59,6 +61,86 @@ def test_sweep_chains_and_keys():
     fresh = StressCase(0.58, 1.0)
     assert sw[1].scene() == fresh.scene() and sw[1].key() != fresh.key()
     assert sw[1].key() != sw[3].key() and len({c.name for c in sw}) == 5
+
+
+def test_e_guess_and_rate_tolerance_set_the_scales():
+    """A case's own guess of 1 + eta_r sets the stress (and with it F_CL at the
+    same sigma*, so the rate stays near GDOT), and rate_tol gives the iteration
+    tolerance in units of GDOT a: iteration_tolerance * sigma/eta = rate_tol * GDOT."""
+    base = StressCase(0.57, 3.0, dt=1.25e-3, strain=1.0)
+    c = StressCase(0.57, 3.0, dt=1.25e-3, strain=1.0, e_guess=400.0, rate_tol=1e-3)
+    sc, sb = c.scene(), base.scene()
+    assert c.sigma == pytest.approx(ETA * GDOT * 400.0)
+    assert sc["flow"]["shear_stress"] == pytest.approx(ETA * GDOT * 400.0)
+    # sigma* = sigma / (F_CL / (6 pi a^2)) is unchanged, F_CL scales with sigma
+    assert c.sigma / (sc["interactions"][2]["f_cl"] / (6 * math.pi)) == pytest.approx(3.0)
+    assert sc["interactions"][2]["f_cl"] / sb["interactions"][2]["f_cl"] == pytest.approx(
+        400.0 / e_ref(0.57))
+    tol = sc["integrator"]["iteration_tolerance"]
+    assert tol * (c.sigma / ETA) == pytest.approx(1e-3 * GDOT)
+    assert "iteration_tolerance" not in sb["integrator"]
+    # the spring, the repulsion, dt, steps and sampling are the rate-controlled ones
+    for k in ("box", "particles", "fluid", "neighbours", "run", "output"):
+        assert sc[k] == sb[k]
+    assert sc["interactions"][:2] == sb["interactions"][:2]
+    assert sc["interactions"][2]["kn"] == sb["interactions"][2]["kn"]
+    assert c.key() != base.key() and c.name == base.name
+    with pytest.raises(ValueError, match="e_guess"):
+        StressCase(0.57, 3.0, e_guess=0.5).scene()
+    with pytest.raises(ValueError, match="rate_tol"):
+        StressCase(0.57, 3.0, rate_tol=0.0).scene()
+    # the guesses reach every case of a sweep, each stress its own
+    sw = sweep_cases(0.57, (0.3, 3.0), eref={0.3: 45.0, 3.0: 400.0}, dt=1.25e-3,
+                     rate_tol=1e-3)
+    assert [(x.sigma_star, x.branch, x.e_guess) for x in sw] == [
+        (0.3, "fresh", 45.0), (3.0, "up", 400.0), (0.3, "down", 45.0)]
+    assert all(x.dt == 1.25e-3 and x.rate_tol == 1e-3 for x in sw)
+    fr = stress_cases([0.56, 0.57], (1.0,), eref={(0.56, 1.0): 60.0, 1.0: 90.0})
+    assert [x.e_guess for x in fr] == [60.0, 90.0]
+    assert stress_cases([0.56], (1.0,))[0].e_guess is None
+
+
+def test_eref_on_the_command_line():
+    assert eref_map([0.56], [1.0, 3.0], None) is None
+    assert eref_map([0.56], [1.0, 3.0], [70]) == {1.0: 70.0, 3.0: 70.0}
+    assert eref_map([0.56, 0.57], [1.0, 3.0], [1, 2, 3, 4]) == {
+        (0.56, 1.0): 1.0, (0.56, 3.0): 2.0, (0.57, 1.0): 3.0, (0.57, 3.0): 4.0}
+    with pytest.raises(ValueError, match="--eref takes 1, 2"):
+        eref_map([0.56], [1.0, 3.0], [1, 2, 3])
+    with pytest.raises(SystemExit):   # a usage error, not a traceback
+        main(["--runs", "r", "--table", "t.csv", "--phis", "0.56", "--stresses", "1", "3",
+              "--eref", "1", "2", "3"])
+
+
+def test_start_rate_sets_the_first_steps_rate(tmp_path):
+    """A fresh case with start_rate begins at start_rate * GDOT (its first step
+    makes strain start_rate * GDOT * dt), not at the solvent's sigma/eta = E GDOT,
+    and the controller takes over from there; a different start is another case."""
+    from lubdyn.io import load_checkpoint
+    from lubdyn.studies.stress_flow import run_stress_case, start_at_rate
+
+    dt, steps = 5e-3, 12
+    kw = dict(box=9.0, strain=steps * dt * GDOT, dt=dt, sample_strain=dt * GDOT,
+              e_guess=200.0)
+    c = StressCase(0.55, 0.3, start_rate=2.0, **kw)
+    plain = StressCase(0.55, 0.3, **kw)
+    assert c.key() != plain.key() and c.scene() == plain.scene()
+    start_at_rate(c.scene(), tmp_path / "seed", 2.0 * GDOT)
+    arrays, meta = load_checkpoint(tmp_path / "seed" / "checkpoint.npz")
+    assert meta["step"] == 0 and arrays["stress_control.scalars"][0] == 2.0 * GDOT
+    rows = {}
+    for case, name in ((c, "start"), (plain, "plain")):
+        row = run_stress_case((case, str(tmp_path / name)))
+        assert row["status"] == "completed", row["error"]
+        rows[name] = read_rows(tmp_path / name / case.name / "observables.csv")
+    assert int(rows["start"][0]["step"]) == 1
+    assert float(rows["start"][0]["strain"]) == pytest.approx(2.0 * GDOT * dt, rel=1e-12)
+    assert float(rows["plain"][0]["strain"]) == pytest.approx(200.0 * GDOT * dt, rel=1e-12)
+    # the controller moves the rate from the start (the stress of the resting packing
+    # is below sigma, so the rate rises)
+    assert float(rows["start"][-1]["shear_rate_in"]) > 2.0 * GDOT
+    with pytest.raises(ValueError, match="start_rate"):
+        StressCase(0.55, 0.3, start_rate=300.0, e_guess=200.0).scene()
 
 
 def test_window_rate_and_slopes():
@@ -111,6 +193,27 @@ def test_report_s_shape_and_hysteresis(tmp_path):
     assert len(read_rows(tmp_path / "curves.csv")) == 7
     text = (tmp_path / "tables.md").read_text()
     assert "falls beyond the errors" in text and "(down - up) / error" in text
+
+
+def test_compare_with_rate_control():
+    """Interpolation in ln sigma* between the rate points around a stress point,
+    the frictionless run below the frictional range (only for a point without
+    friction), and nothing outside; a stress point on the curve has ratio 1."""
+    rate = [{"phi": 0.56, "gdot_star": g, "sigma_star": s, "one_plus_eta_r": e, "err": ee}
+            for g, s, e, ee in ((0.0, 0.0, 30.0, 3.0), (0.02, 10.0, 500.0, 50.0),
+                                (0.05, 40.0, 2000.0, 100.0), (math.inf, 0.0, 1400.0, 1.0))]
+    pts = {(0.56, "fresh"): [
+        {"s": 0.3, "E": 33.0, "Ee": 4.0, "f": 0.0},     # frictionless limit
+        {"s": 1.0, "E": 80.0, "Ee": 4.0, "f": 0.2},     # frictional, below the range
+        {"s": 20.0, "E": 1000.0, "Ee": 0.0, "f": 0.9},  # on the curve (geometric mean)
+        {"s": 100.0, "E": 1.0, "Ee": 1.0, "f": 1.0}]}   # above the range
+    c = compare(pts, rate)
+    assert [x["how"] for x in c] == ["frictionless", "outside", "interpolated", "outside"]
+    assert c[0]["E_rate"] == 30.0 and c[0]["z"] == pytest.approx(3.0 / 5.0)
+    assert c[2]["E_rate"] == pytest.approx(1000.0) and c[2]["ratio"] == pytest.approx(1.0)
+    assert c[2]["E_rate_err"] == pytest.approx(1000.0 * 0.075)
+    assert math.isnan(c[1]["E_rate"]) and math.isnan(c[3]["ratio"])
+    assert compare({(0.57, "fresh"): pts[(0.56, "fresh")]}, rate)[2]["how"] == "outside"
 
 
 def test_smoke_fresh_and_chained(tmp_path):

@@ -25,6 +25,18 @@ rate-controlled study's (docs/friction.md says what that changes). The run lengt
 is given in steps for the strain the run would reach at ``1 + eta_r = E_ref``; the
 strain reached is an output.
 
+Two options make a case match the rate-controlled study more closely where the
+viscosity changes by much along a curve: ``e_guess`` replaces ``E_ref(phi)`` for that
+case (a guess of ``1 + eta_r`` at that ``phi`` and ``sigma*``, e.g. read off the
+rate-controlled curve, so that the rate, and with it every scale above, stays near
+``GDOT`` at every stress), and ``rate_tol`` gives the iteration tolerance in units
+of ``GDOT a`` as the rate-controlled study does (the scene's
+``iteration_tolerance = rate_tol * eta GDOT / sigma = rate_tol / E``), instead of in
+units of the solvent's rate. A fresh case starts at rest with the controller at the
+solvent's rate ``sigma/eta = E GDOT``; ``start_rate`` starts it at ``start_rate *
+GDOT`` instead (the rate it settles at if ``1 + eta_r = E``): with ``E`` in the
+hundreds the solvent's rate makes strain 0.1 in the first step and an overlap.
+
 Chains. A case may start from the final state of another (``after``): positions,
 velocities, Lees-Edwards offset, contact history, the controller's rate, the
 integrator's warm start and the neighbour list, from the other run's final
@@ -67,9 +79,11 @@ from pathlib import Path
 
 from ..batch import BatchTask, run_batch, scene_key
 from .friction_jamming import ETA, GDOT, append_row, case_scene, read_rows
+from .stress_flow_start import seed_checkpoint, start_at_rate
 
-__all__ = ["STRESSES", "STRESS_FIELDS", "StressCase", "e_ref", "stress_cases",
-           "sweep_cases", "seed_checkpoint", "run_stress_case", "run_study", "main"]
+__all__ = ["STRESSES", "STRESS_FIELDS", "StressCase", "e_ref", "eref_map", "stress_cases",
+           "sweep_cases", "seed_checkpoint", "start_at_rate", "run_stress_case", "run_study",
+           "main"]
 
 #: the imposed stresses sigma* of a curve
 STRESSES = (0.1, 0.3, 0.7, 1.5, 3.0, 10.0)
@@ -100,11 +114,20 @@ class StressCase:
     sample_strain: float = 0.02
     after: StressCase | None = None
     branch: str = "fresh"
+    e_guess: float | None = None
+    rate_tol: float | None = None
+    start_rate: float | None = None
+
+    @property
+    def e_scale(self) -> float:
+        """The guess of ``1 + eta_r`` that sets the stress: ``e_guess``, else
+        :func:`e_ref`."""
+        return e_ref(self.phi) if self.e_guess is None else float(self.e_guess)
 
     @property
     def sigma(self) -> float:
-        """The imposed total shear stress [force/length^2]."""
-        return ETA * GDOT * e_ref(self.phi)
+        """The imposed total shear stress ``eta GDOT E`` [force/length^2]."""
+        return ETA * GDOT * self.e_scale
 
     @property
     def f_cl(self) -> float:
@@ -123,8 +146,20 @@ class StressCase:
         if not (self.sigma_star > 0.0):
             raise ValueError(f"sigma* must be > 0 (inf: constant friction), got "
                              f"{self.sigma_star}")
+        if self.e_guess is not None and not (math.isfinite(self.e_guess)
+                                             and self.e_guess >= 1.0):
+            raise ValueError(f"e_guess is a guess of 1 + eta_r and must be >= 1, got "
+                             f"{self.e_guess}")
+        if self.rate_tol is not None and not (self.rate_tol > 0.0):
+            raise ValueError(f"rate_tol must be > 0, got {self.rate_tol}")
+        if self.start_rate is not None and not (0.0 < self.start_rate <= self.e_scale):
+            raise ValueError(f"start_rate (in units of GDOT) must be in (0, E = "
+                             f"{self.e_scale:g}] (E GDOT is the solvent's rate), got "
+                             f"{self.start_rate}")
         sc = case_scene(self.phi, 1.0, self.box, self.seed, self.kn, self.strain,
                         self.sample_strain, self.dt)
+        if self.rate_tol is not None:
+            sc["integrator"]["iteration_tolerance"] = float(self.rate_tol) / self.e_scale
         dt = sc["integrator"]["dt"]
         sc["title"] = f"stress_flow_phi{self.phi:.3f}_S{self.sigma_star:g}"
         sc["flow"] = {"shear_stress": self.sigma}
@@ -136,30 +171,75 @@ class StressCase:
         """The scene key, and for a chained case that of the case it starts from."""
         sc = self.scene()
         if self.after is None:
+            if self.start_rate is not None:
+                return scene_key({**sc, "start_rate": float(self.start_rate) * GDOT})
             return scene_key(sc)
         return scene_key({**sc, "start_after": self.after.key()})
 
 
+def _opts(phi, s, eref, dt, rate_tol, start_rate=None) -> dict:
+    """The optional fields of a case at ``(phi, sigma*)``: ``eref`` maps ``sigma*``
+    (or ``(phi, sigma*)``) to ``e_guess`` (None or missing: ``E_ref(phi)``)."""
+    e = None
+    if eref is not None:
+        e = eref.get((float(phi), float(s)), eref.get(float(s)))
+    return {"e_guess": None if e is None else float(e), "dt": dt, "rate_tol": rate_tol,
+            "start_rate": start_rate}
+
+
 def stress_cases(phis, stresses=STRESSES, box: float = 10.7, seed: int = 1,
-                 strain: float = 1.5, kn: float = 1e6) -> list:
+                 strain: float = 1.5, kn: float = 1e6, eref: dict | None = None,
+                 dt: float | None = None, rate_tol: float | None = None,
+                 start_rate: float | None = None) -> list:
     """Fresh-packing cases of the given volume fractions and stresses (contact
-    stiffness ``kn`` [F_v/a])."""
-    return [StressCase(float(p), float(s), box, seed, strain, float(kn))
+    stiffness ``kn`` [F_v/a]; ``eref``, ``dt``, ``rate_tol``, ``start_rate``: see
+    :func:`_opts` and :class:`StressCase`)."""
+    return [StressCase(float(p), float(s), box, seed, strain, float(kn),
+                       **_opts(p, s, eref, dt, rate_tol, start_rate))
             for p in phis for s in stresses]
 
 
 def sweep_cases(phi: float, stresses=STRESSES, box: float = 10.7, seed: int = 1,
-                strain: float = 1.5, chain_strain: float | None = None) -> list:
-    """The fresh case at the lowest stress, then one sweep up (each stress from the
-    previous one's final state) and back down to the lowest stress."""
+                strain: float = 1.5, chain_strain: float | None = None,
+                eref: dict | None = None, dt: float | None = None,
+                rate_tol: float | None = None, start_rate: float | None = None) -> list:
+    """The fresh case at the lowest stress (from ``start_rate``), then one sweep up
+    (each stress from the previous one's final state, and its rate) and back down
+    to the lowest stress."""
     s = sorted(float(x) for x in stresses)
     cs = strain if chain_strain is None else chain_strain
-    out = [StressCase(float(phi), s[0], box, seed, strain)]
+    p = float(phi)
+    out = [StressCase(p, s[0], box, seed, strain,
+                      **_opts(p, s[0], eref, dt, rate_tol, start_rate))]
     for x in s[1:]:
-        out.append(StressCase(float(phi), x, box, seed, cs, after=out[-1], branch="up"))
+        out.append(StressCase(p, x, box, seed, cs, after=out[-1], branch="up",
+                              **_opts(p, x, eref, dt, rate_tol)))
     for x in reversed(s[:-1]):
-        out.append(StressCase(float(phi), x, box, seed, cs, after=out[-1], branch="down"))
+        out.append(StressCase(p, x, box, seed, cs, after=out[-1], branch="down",
+                              **_opts(p, x, eref, dt, rate_tol)))
     return out
+
+
+def eref_map(phis, stresses, values) -> dict | None:
+    """The ``eref`` of :func:`stress_cases` from the command line: no values (None),
+    one value for every case, one per stress, or one per (phi, stress) (phi-major).
+
+    >>> eref_map([0.57], [1.0, 3.0], [50, 200])
+    {1.0: 50.0, 3.0: 200.0}
+    """
+    if not values:
+        return None
+    vals = [float(v) for v in values]
+    st = [float(s) for s in stresses]
+    if len(vals) == 1:
+        return dict.fromkeys(st, vals[0])
+    if len(vals) == len(st):
+        return dict(zip(st, vals, strict=True))
+    if len(vals) == len(st) * len(phis):
+        return {(float(p), s): vals[i * len(st) + j] for i, p in enumerate(phis)
+                for j, s in enumerate(st)}
+    raise ValueError(f"--eref takes 1, {len(st)} (one per stress) or {len(st) * len(phis)} "
+                     f"(one per phi and stress) values, got {len(vals)}")
 
 
 #: columns of a row (cases.csv)
@@ -169,34 +249,6 @@ STRESS_FIELDS = ("case", "phi", "branch", "after", "sigma_star", "sigma", "f_cl"
                  "one_plus_eta_r_err", "eta_r_samples", "stress_dev_mean", "stress_dev_max",
                  "stress_within_2pct", "z_contact", "z_friction", "z_sliding",
                  "contact_load_max", "min_gap", "cpu_s", "key", "error")
-
-
-def seed_checkpoint(prev_out, scene: dict, out, steps: int) -> None:
-    """Write ``out/checkpoint.npz`` so that resuming ``scene`` there continues the
-    final state of the run in ``prev_out`` for ``steps`` more steps: the whole
-    simulation state of its final checkpoint (particles, Lees-Edwards offset,
-    contact history, controller rate, warm start, neighbour list), with no samples,
-    the strain counter at 0, zero times, and the new scene's key."""
-    import numpy as np
-
-    from ..io import load_checkpoint, save_checkpoint
-    from ..scene import load_scene
-
-    arrays, meta = load_checkpoint(Path(prev_out) / "checkpoint.npz")
-    arrays = dict(arrays)
-    arrays["samples"] = np.zeros((len(meta["sample_columns"]), 0))
-    vals = dict(meta["values"])
-    key = "stress_control.scalars"
-    if key not in arrays:
-        raise ValueError(f"{prev_out} is not a stress-controlled run")
-    sc = np.array(arrays[key], float)
-    sc[2] = 0.0   # rate, step_rate, strain, measured
-    arrays[key] = sc
-    meta = dict(meta, values=vals, samples_flushed=0, wall_time_s=0.0, cpu_time_s=0.0,
-                steps_run=0, target_step=int(meta["step"]) + int(steps),
-                scene_key=scene_key(load_scene(scene).resolved))
-    Path(out).mkdir(parents=True, exist_ok=True)
-    save_checkpoint(Path(out) / "checkpoint.npz", arrays, meta)
 
 
 def _finished_folder(case: StressCase, out: Path) -> bool:
@@ -229,6 +281,9 @@ def run_stress_case(arg) -> dict:
                     if f.is_file():
                         f.unlink()
                 seed_checkpoint(Path(runs) / case.after.name, sc, out, sc["run"]["steps"])
+                run_scene(sc, out, progress=False, resume=True)
+            elif case.start_rate is not None:
+                start_at_rate(sc, out, case.start_rate * GDOT)
                 run_scene(sc, out, progress=False, resume=True)
             else:
                 run_scene(sc, out, progress=False, overwrite=True)
@@ -273,14 +328,32 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--kn", type=float, default=1e6,
                     help="contact stiffness [F_v/a] of the fresh cases (not of sweeps)")
+    ap.add_argument("--eref", type=float, nargs="+", default=None,
+                    help="guesses of 1 + eta_r that set the stress (sigma = eta GDOT E): "
+                         "one, one per stress, or one per phi and stress (default: "
+                         "E_ref(phi))")
+    ap.add_argument("--dt", type=float, default=None,
+                    help="time step (default: the jamming study's)")
+    ap.add_argument("--rate-tol", type=float, default=None,
+                    help="iteration tolerance in units of GDOT a (default: the "
+                         "integrator's 1e-3 of sigma/eta)")
+    ap.add_argument("--start-rate", type=float, default=None,
+                    help="the controller's first rate in a fresh case, in units of GDOT "
+                         "(default: the solvent's sigma/eta)")
     ap.add_argument("--inline", action="store_true", help="run in this process")
     ap.add_argument("--force", action="store_true")
     a = ap.parse_args(argv)
+    try:
+        eref = eref_map(list(dict.fromkeys(a.sweep + a.phis)), a.stresses, a.eref)
+    except ValueError as exc:
+        ap.error(str(exc))
+    opts = {"eref": eref, "dt": a.dt, "rate_tol": a.rate_tol, "start_rate": a.start_rate}
     cases, seen = [], set()
     for p in a.sweep:  # each sweep starts from the fresh case at the lowest stress
-        cases += stress_cases([p], a.stresses, a.box, a.seed, a.strain)
-        cases += sweep_cases(p, a.stresses, a.box, a.seed, a.strain, a.chain_strain)
-    cases += stress_cases(a.phis, a.stresses, a.box, a.seed, a.strain, a.kn)
+        cases += stress_cases([p], a.stresses, a.box, a.seed, a.strain, **opts)
+        cases += sweep_cases(p, a.stresses, a.box, a.seed, a.strain, a.chain_strain,
+                             **opts)
+    cases += stress_cases(a.phis, a.stresses, a.box, a.seed, a.strain, a.kn, **opts)
     cases = [c for c in cases if not (c.name in seen or seen.add(c.name))]
     run_study(cases, a.runs, a.table, scheduler="inline" if a.inline else None,
               workers=1, force=a.force)

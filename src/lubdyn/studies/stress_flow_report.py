@@ -19,14 +19,21 @@ each stress from the previous one's final state):
   (down minus up) in units of the combined error.
 
 The rate-controlled points of :mod:`lubdyn.studies.flow_curve` (their
-``curves.csv``) are drawn on the same axes.
+``curves.csv``) are drawn on the same axes, and compared point by point
+(:func:`compare`): at each stress-controlled ``sigma*`` inside the range of the
+rate-controlled frictional points of the same ``phi``, their ``1 + eta_r``
+interpolated linearly in ``ln sigma*`` (error likewise), the ratio and the
+difference in combined errors; below that range, a point with under 2 % frictional
+contacts is compared with the frictionless rate-controlled run (``gdot* = 0``). Where
+the flow is unique the two controls of the same model give the same curve.
 
 ::
 
     python -m lubdyn.studies.stress_flow_report DIR [RATE_DIR]
 
 writes ``DIR/curves.csv`` (the points with the slope to the next stress),
-``DIR/hysteresis.csv``, ``DIR/tables.md`` and ``DIR/stress_flow.png``
+``DIR/hysteresis.csv``, ``DIR/compare.csv``, ``DIR/tables.md`` and
+``DIR/stress_flow.png``
 (``RATE_DIR`` default ``docs/studies/flow_curves``).
 
 Examples
@@ -46,7 +53,8 @@ from pathlib import Path
 
 from .friction_jamming import read_rows
 
-__all__ = ["slope", "points", "hysteresis", "write_report", "markdown_tables", "main"]
+__all__ = ["slope", "points", "hysteresis", "compare", "write_report", "markdown_tables",
+           "main"]
 
 
 def _f(x) -> float:
@@ -114,11 +122,61 @@ def hysteresis(pts: dict) -> list:
     return out
 
 
+def compare(pts: dict, rate_rows) -> list:
+    """Each stress-controlled point against the rate-controlled curve of the same
+    phi (``rate_rows``: the rows of its ``curves.csv``): rows ``(phi, branch,
+    sigma*, E, Ee, E_rate, E_rate_err, how, ratio, z)`` with ``E = 1 + eta_r``,
+    ``ratio = E / E_rate`` and ``z = (E - E_rate) / combined error``; ``how`` is
+    ``interpolated`` (between the two rate points around sigma*), ``frictionless``
+    (below the frictional range, and the point has under 2 % frictional contacts)
+    or ``outside`` (no rate value: nan).
+
+    >>> rr = [{"phi": 0.5, "gdot_star": 0.1, "sigma_star": 1, "one_plus_eta_r": 10,
+    ...        "err": 1}, {"phi": 0.5, "gdot_star": 0.1, "sigma_star": 4,
+    ...        "one_plus_eta_r": 40, "err": 4}]
+    >>> pt = {"s": 2.0, "E": 30.0, "Ee": 0.0, "f": 0.5}
+    >>> c = compare({(0.5, "fresh"): [pt]}, rr)[0]
+    >>> round(c["E_rate"], 9), round(c["E_rate_err"], 9), c["how"], round(c["z"], 9)
+    (20.0, 2.0, 'interpolated', 5.0)
+    """
+    fr, free = {}, {}
+    for r in rate_rows:
+        phi, g, s = round(_f(r["phi"]), 4), _f(r["gdot_star"]), _f(r["sigma_star"])
+        e, ee = _f(r["one_plus_eta_r"]), _f(r["err"])
+        if g == 0:
+            free.setdefault(phi, (e, ee))
+        elif 0 < g < math.inf and s > 0:
+            fr.setdefault(phi, []).append((s, e, ee))
+    out = []
+    for (phi, br), ps in sorted(pts.items()):
+        curve = sorted(fr.get(phi, []))
+        for p in ps:
+            er = eer = math.nan
+            how = "outside"
+            for (s1, e1, ee1), (s2, e2, ee2) in pairwise(curve):
+                if s1 <= p["s"] <= s2:
+                    w = math.log(p["s"] / s1) / math.log(s2 / s1)
+                    er = math.exp((1 - w) * math.log(e1) + w * math.log(e2))
+                    eer = er * ((1 - w) * ee1 / e1 + w * ee2 / e2)
+                    how = "interpolated"
+                    break
+            if how == "outside" and curve and p["s"] < curve[0][0] and p["f"] < 0.02 \
+                    and phi in free:
+                er, eer = free[phi]
+                how = "frictionless"
+            comb = math.hypot(p["Ee"], eer)
+            out.append({"phi": phi, "branch": br, "sigma_star": p["s"], "E": p["E"],
+                        "E_err": p["Ee"], "E_rate": er, "E_rate_err": eer, "how": how,
+                        "ratio": p["E"] / er if er > 0 else math.nan,
+                        "z": (p["E"] - er) / comb if comb > 0 else math.nan})
+    return out
+
+
 def _g(x, d=3) -> str:
     return "–" if not math.isfinite(x) else f"{x:.{d}g}"
 
 
-def markdown_tables(pts: dict, hyst: list) -> str:
+def markdown_tables(pts: dict, hyst: list, comp: list = ()) -> str:
     lines = ["| phi | branch | sigma* | gdot* | 1 + eta_r | frictional | measured stress: "
              "mean / sigma - 1, within 2 % | strain | steady | d ln gdot / d ln sigma (to next) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -137,6 +195,13 @@ def markdown_tables(pts: dict, hyst: list) -> str:
         lines += [f"| {h['phi']:g} | {h['sigma_star']:g} | {_g(h['gdot_star_up'])} ± "
                   f"{_g(h['err_up'], 2)} | {_g(h['gdot_star_down'])} ± {_g(h['err_down'], 2)}"
                   f" | {h['z']:+.1f} |" for h in hyst]
+    comp = [c for c in comp if c["how"] != "outside"]
+    if comp:
+        lines += ["", "| phi | branch | sigma* | 1 + eta_r, stress control | rate control "
+                  "at that sigma* | ratio | (stress - rate) / error |", "|---|---|---|---|---|---|---|"]
+        lines += [f"| {c['phi']:g} | {c['branch']} | {c['sigma_star']:g} | {_g(c['E'])} ± "
+                  f"{_g(c['E_err'], 2)} | {_g(c['E_rate'])} ± {_g(c['E_rate_err'], 2)} "
+                  f"({c['how']}) | {c['ratio']:.2f} | {c['z']:+.1f} |" for c in comp]
     return "\n".join(lines) + "\n"
 
 
@@ -194,6 +259,8 @@ def write_report(d, rate_dir="docs/studies/flow_curves") -> dict:
     d = Path(d)
     pts = points(read_rows(d / "cases.csv"))
     hyst = hysteresis(pts)
+    rate_csv = Path(rate_dir) / "curves.csv"
+    comp = compare(pts, read_rows(rate_csv) if rate_csv.exists() else [])
     fields = ["phi", "branch", "sigma_star", "gdot_star", "gdot_star_err", "one_plus_eta_r",
               "err", "frictional_fraction", "stress_dev_mean", "stress_within_2pct", "steady",
               "slope_to_next",
@@ -214,7 +281,12 @@ def write_report(d, rate_dir="docs/studies/flow_curves") -> dict:
                                            "gdot_star_down", "err_down", "z"])
         w.writeheader()
         w.writerows(hyst)
-    (d / "tables.md").write_text(markdown_tables(pts, hyst))
+    with open(d / "compare.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=["phi", "branch", "sigma_star", "E", "E_err",
+                                           "E_rate", "E_rate_err", "how", "ratio", "z"])
+        w.writeheader()
+        w.writerows(comp)
+    (d / "tables.md").write_text(markdown_tables(pts, hyst, comp))
     _figure(pts, rate_points(rate_dir), d / "stress_flow.png")
     return pts
 

@@ -1,0 +1,19 @@
+#!/bin/bash
+# Stress-controlled critical-load flow curves (mu = 1) with the Coulomb return map and
+# the frictional default of 120 iterations. Each case imposes sigma = eta GDOT E with
+# E a guess of 1 + eta_r at its (phi, sigma*) (--eref, one per stress), so that the
+# rate stays near the rate-controlled study's; the iteration tolerance is that study's
+# (1e-3 GDOT a, --rate-tol); a fresh case starts at rest at the rate GDOT (--start-rate 1).
+# dt 1.25e-3 as in docs/studies/flow_curves_returnmap/ (dt check in docs/friction.md).
+# The commands are in the order they were run; a finished case is not run again.
+set -e
+T=${T:-runs/stress_flow_returnmap/cases.csv}
+R=${R:-runs/stress_flow_returnmap/runs}
+O="--dt 1.25e-3 --rate-tol 1e-3 --start-rate 1 --strain 0.5 --stresses 0.3 1 3 10"
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --eref 50 150 500 1000
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.58 --eref 60 200 800 1500
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.56 --eref 40 100 300 600
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --sweep 0.57 --chain-strain 0.3 \
+    --eref 50 150 500 1000
+# then: cp $T docs/studies/stress_flow_returnmap/cases.csv
+python -m lubdyn.studies.stress_flow_report docs/studies/stress_flow_returnmap docs/studies/flow_curves_returnmap
