@@ -15,5 +15,13 @@ python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.58 --eref 
 python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.56 --eref 40 100 300 600
 python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --sweep 0.57 --chain-strain 0.3 \
     --eref 50 150 500 1000
+# finer stresses and a second packing at phi 0.57, overlaps with the rate-controlled curves
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --stresses 0.5 1.5 2 5 \
+    --eref 50 100 300 700
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --seed 2 --stresses 0.3 1 2 3 10 \
+    --eref 45 60 300 500 900
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.54 --stresses 0.5 3 10 30 \
+    --eref 27 100 190 260
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.56 --stresses 30 --eref 634
 # then: cp $T docs/studies/stress_flow_returnmap/cases.csv
 python -m lubdyn.studies.stress_flow_report docs/studies/stress_flow_returnmap docs/studies/flow_curves_returnmap
