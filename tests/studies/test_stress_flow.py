@@ -19,6 +19,7 @@ from lubdyn.studies.friction_jamming import ETA, GDOT, append_row, case_scene, r
 from lubdyn.studies.stress_flow import (
     STRESS_FIELDS,
     StressCase,
+    continued_cases,
     e_ref,
     eref_map,
     main,
@@ -61,6 +62,12 @@ def test_sweep_chains_and_keys():
     fresh = StressCase(0.58, 1.0)
     assert sw[1].scene() == fresh.scene() and sw[1].key() != fresh.key()
     assert sw[1].key() != sw[3].key() and len({c.name for c in sw}) == 5
+    # a continued case: the same stress, from the fresh run's final state
+    (cont,) = continued_cases([StressCase(0.57, 3.0, e_guess=400.0, start_rate=1.0)], 0.8)
+    assert cont.after == StressCase(0.57, 3.0, e_guess=400.0, start_rate=1.0)
+    assert (cont.branch, cont.strain, cont.e_guess, cont.start_rate) == ("cont", 0.8, 400.0, 1.0)
+    assert cont.name.endswith("_cont") and cont.key() != cont.after.key()
+    assert cont.scene()["flow"] == cont.after.scene()["flow"]
 
 
 def test_e_guess_and_rate_tolerance_set_the_scales():

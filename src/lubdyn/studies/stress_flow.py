@@ -82,6 +82,7 @@ from .friction_jamming import ETA, GDOT, append_row, case_scene, read_rows
 from .stress_flow_start import seed_checkpoint, start_at_rate
 
 __all__ = ["STRESSES", "STRESS_FIELDS", "StressCase", "e_ref", "eref_map", "stress_cases",
+           "continued_cases",
            "sweep_cases", "seed_checkpoint", "start_at_rate", "run_stress_case", "run_study",
            "main"]
 
@@ -102,7 +103,7 @@ class StressCase:
     friction), box [a], packing seed, strain (at ``E_ref``), contact stiffness
     [F_v/a], time step (None: the jamming study's), strain between samples, the
     case whose final state it starts from (None: a fresh packing) and the branch
-    label (``fresh``, ``up``, ``down``)."""
+    label (``fresh``, ``up``, ``down``, ``cont``: a continued fresh run)."""
 
     phi: float
     sigma_star: float
@@ -220,6 +221,19 @@ def sweep_cases(phi: float, stresses=STRESSES, box: float = 10.7, seed: int = 1,
     return out
 
 
+def continued_cases(cases, strain: float) -> list:
+    """For each case, one more at the same stress that continues its final state for
+    ``strain`` (at ``E``) more, branch ``cont``: a later window of the same run, to
+    see whether its mean still moves.
+
+    >>> [(c.branch, c.after.name) for c in continued_cases([StressCase(0.57, 1.0)], 1.0)]
+    [('cont', 'phi0.570_S1_L10.7_s1')]
+    """
+    from dataclasses import replace
+
+    return [replace(c, strain=float(strain), after=c, branch="cont") for c in cases]
+
+
 def eref_map(phis, stresses, values) -> dict | None:
     """The ``eref`` of :func:`stress_cases` from the command line: no values (None),
     one value for every case, one per stress, or one per (phi, stress) (phi-major).
@@ -325,6 +339,9 @@ def main(argv=None) -> int:
     ap.add_argument("--box", type=float, default=10.7)
     ap.add_argument("--strain", type=float, default=1.5)
     ap.add_argument("--chain-strain", type=float, default=None)
+    ap.add_argument("--continue-strain", type=float, default=None,
+                    help="also continue each fresh case (of --phis) for this strain "
+                         "(branch 'cont')")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--kn", type=float, default=1e6,
                     help="contact stiffness [F_v/a] of the fresh cases (not of sweeps)")
@@ -353,7 +370,10 @@ def main(argv=None) -> int:
         cases += stress_cases([p], a.stresses, a.box, a.seed, a.strain, **opts)
         cases += sweep_cases(p, a.stresses, a.box, a.seed, a.strain, a.chain_strain,
                              **opts)
-    cases += stress_cases(a.phis, a.stresses, a.box, a.seed, a.strain, a.kn, **opts)
+    fresh = stress_cases(a.phis, a.stresses, a.box, a.seed, a.strain, a.kn, **opts)
+    cases += fresh
+    if a.continue_strain:
+        cases += continued_cases(fresh, a.continue_strain)
     cases = [c for c in cases if not (c.name in seen or seen.add(c.name))]
     run_study(cases, a.runs, a.table, scheduler="inline" if a.inline else None,
               workers=1, force=a.force)

@@ -2,7 +2,8 @@
 
 From a ``cases.csv`` of :mod:`lubdyn.studies.stress_flow`, per volume fraction and
 branch (``fresh``: each stress from a fresh packing; ``up`` / ``down``: the sweep,
-each stress from the previous one's final state):
+each stress from the previous one's final state; ``cont``: each fresh run continued
+at its stress, a later window):
 
 * the points ``(sigma*, gdot*, 1 + eta_r)`` with their errors (the block errors of
   the window rate, :mod:`lubdyn.studies.stress_flow_rows`), the frictional
