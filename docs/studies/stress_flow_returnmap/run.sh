@@ -23,5 +23,22 @@ python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --seed 
 python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.54 --stresses 0.5 3 10 30 \
     --eref 27 100 190 260
 python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.56 --stresses 30 --eref 634
-# then: cp $T docs/studies/stress_flow_returnmap/cases.csv
+# later windows (steadiness) of the points around the fall of the rate at phi 0.57 and 0.56
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --stresses 1 3 --eref 150 500 \
+    --continue-strain 1
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.56 --stresses 1 3 --eref 100 300 \
+    --continue-strain 1
+# more packings: a third at phi 0.57 around the fall, a second at 0.58 and 0.56
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.57 --seed 3 --stresses 1 1.5 2 3 5 \
+    --eref 60 100 160 300 540
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.58 --seed 2 --eref 60 150 400 1500
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.56 --seed 2 --stresses 1 3 10 \
+    --eref 60 170 400
+# later windows at phi 0.54 (closer in strain to the rate-controlled windows, strain 0.5-1)
+python -m lubdyn.studies.stress_flow --runs $R --table $T $O --phis 0.54 --stresses 0.5 10 30 \
+    --eref 27 190 260 --continue-strain 0.5
+# a ten times stiffer spring across the fall of the rate at phi 0.57 (own table: kn is not a column)
+python -m lubdyn.studies.stress_flow --runs ${R}_kn1e7 --table ${T%.csv}_kn1e7.csv $O --phis 0.57 \
+    --stresses 1 2 3 --eref 60 160 480 --kn 1e7
+# then: cp $T docs/studies/stress_flow_returnmap/cases.csv (and the _kn1e7 table)
 python -m lubdyn.studies.stress_flow_report docs/studies/stress_flow_returnmap docs/studies/flow_curves_returnmap

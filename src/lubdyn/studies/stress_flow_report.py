@@ -212,11 +212,14 @@ def _figure(pts: dict, rate_pts: list, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.2))
-    phis = sorted({k[0] for k in pts} | {p["phi"] for p in rate_pts})
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
+    mine = {k[0] for k in pts}
+    if mine & {p["phi"] for p in rate_pts}:  # only the rate curves of these phis
+        rate_pts = [p for p in rate_pts if p["phi"] in mine]
+    phis = sorted(mine | {p["phi"] for p in rate_pts})
     cmap = plt.get_cmap("viridis")
     col = {phi: cmap(i / max(len(phis) - 1, 1)) for i, phi in enumerate(phis)}
-    style = {"fresh": ("o", "-"), "up": ("^", "--"), "down": ("v", ":")}
+    style = {"fresh": ("o", "-"), "up": ("^", "--"), "down": ("v", ":"), "cont": ("D", "-.")}
     for (phi, br), ps in sorted(pts.items()):
         ps = [p for p in ps if math.isfinite(p["g"])]
         m, ls = style.get(br, ("s", "-"))
