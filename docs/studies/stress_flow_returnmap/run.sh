@@ -42,3 +42,8 @@ python -m lubdyn.studies.stress_flow --runs ${R}_kn1e7 --table ${T%.csv}_kn1e7.c
     --stresses 1 2 3 --eref 60 160 480 --kn 1e7
 # then: cp $T docs/studies/stress_flow_returnmap/cases.csv (and the _kn1e7 table)
 python -m lubdyn.studies.stress_flow_report docs/studies/stress_flow_returnmap docs/studies/flow_curves_returnmap
+# The dt check (docs/friction.md, "The time step"): phi 0.58, sigma* 10, E 1500, strain 0.15,
+# at dt 1.25e-3 and 2.5e-3 (its rows are not in cases.csv):
+# python -c "from lubdyn.studies.stress_flow import StressCase, run_stress_case as r
+# for dt in (1.25e-3, 2.5e-3): print(r((StressCase(0.58, 10.0, strain=0.15, e_guess=1500.0,
+#     start_rate=1.0, sample_strain=0.005, dt=dt, rate_tol=1e-3), f'runs/dtcheck_{dt:g}')))"
