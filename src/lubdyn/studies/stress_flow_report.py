@@ -199,7 +199,8 @@ def markdown_tables(pts: dict, hyst: list, comp: list = ()) -> str:
     comp = [c for c in comp if c["how"] != "outside"]
     if comp:
         lines += ["", "| phi | branch | sigma* | 1 + eta_r, stress control | rate control "
-                  "at that sigma* | ratio | (stress - rate) / error |", "|---|---|---|---|---|---|---|"]
+                  "at that sigma* | ratio | (stress - rate) / error |",
+                  "|---|---|---|---|---|---|---|"]
         lines += [f"| {c['phi']:g} | {c['branch']} | {c['sigma_star']:g} | {_g(c['E'])} ± "
                   f"{_g(c['E_err'], 2)} | {_g(c['E_rate'])} ± {_g(c['E_rate_err'], 2)} "
                   f"({c['how']}) | {c['ratio']:.2f} | {c['z']:+.1f} |" for c in comp]
