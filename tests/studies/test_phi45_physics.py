@@ -18,9 +18,12 @@ _spec.loader.exec_module(analyse)
 
 
 def _fake_run(root: Path, name: str, interactions: list, eta_r: float, n: int,
-              dt: float = 2e-2, seed: int = 0, noise: float = 0.2) -> Path:
+              dt: float = 2e-2, seed: int = 0, noise: float = 0.2,
+              contacts: bool = False) -> Path:
     """A run folder with the files the script reads: white-noise series of known
-    mean (eta_r; N1 = -2, N2 = -1.5), one sample per strain 0.0053."""
+    mean (eta_r; N1 = -2, N2 = -1.5), one sample per strain 0.0053; with
+    ``contacts`` also the contact series (z_contact 1.6, z_sliding 0.3, the stress
+    split 6 + 1 + the rest, the load rising linearly to 0.9)."""
     d = root / name
     d.mkdir()
     rng = np.random.default_rng(seed)
@@ -33,6 +36,14 @@ def _fake_run(root: Path, name: str, interactions: list, eta_r: float, n: int,
         "shear_rate_eff": 0.05 + 1e-4 * rng.standard_normal(n),
         "slip": 0.07 + 1e-3 * rng.standard_normal(n),
         "min_gap": 1e-4 + 1e-5 * rng.random(n), "min_wall_gap": 2e-4 + 1e-5 * rng.random(n)})
+    if contacts:
+        df["z_contact"] = 1.6 + 0.01 * rng.standard_normal(n)
+        df["z_friction"] = df["z_contact"]
+        df["z_sliding"] = 0.3 + 0.01 * rng.standard_normal(n)
+        df["eta_r_lubrication"] = 6.0 + 0.01 * rng.standard_normal(n)
+        df["eta_r_repulsion"] = 1.0 + 0.01 * rng.standard_normal(n)
+        df["eta_r_contact"] = df["eta_r"] - 7.0
+        df["contact_load_max"] = np.linspace(0.1, 0.9, n)
     df.to_csv(d / "observables.csv", index=False)
     summary = {"status": "completed", "dt": dt, "cpu_time_s": 12.5,
                "gs_iterations_per_step": 20.0,
@@ -158,7 +169,9 @@ def test_results_markdown_and_page(tmp_path, capsys):
     assert analyse.main(["--markdown", "--out", str(out)]) == 0
     md = capsys.readouterr().out
     lines = md.splitlines()
-    assert lines[0].startswith("| case | dt |") and len(lines) == 3
+    # the results table, and the contact table (no frictional row here: header only)
+    assert lines[0].startswith("| case | dt |") and len(lines) == 6
+    assert lines[4].startswith("| case | dt | window (strain) | eta_r | contact |")
     row = pd.read_csv(out / "results.csv").iloc[0]
     assert lines[2].startswith("| a: Ball–Melrose, corrected pump | 0.02 | 15.86 | yes |")
     assert f"{100 * row['gap_to_zarraga']:+.1f} %" in lines[2]
@@ -166,3 +179,45 @@ def test_results_markdown_and_page(tmp_path, capsys):
     page = (root / "docs" / "near_field.md").read_text()
     committed = root / "docs" / "studies" / "phi45_physics" / "results.csv"
     assert analyse.results_markdown(committed) in page
+    assert analyse.contacts_markdown(committed) in page
+
+
+def test_contact_rule_and_contact_columns(tmp_path, capsys):
+    """Frictional runs: the rule column (return map unless the folder is named with
+    --earlier-rule; none without contacts), the contact split and z's as window
+    means, the spring load as its largest value, and the contact table."""
+    runs = [_fake_run(tmp_path, "a_bm_dt2e-2", BM, eta_r=11.0, n=600),
+            _fake_run(tmp_path, "c_bm_mu1_dt1.25e-3", NF_MU1, eta_r=27.0, n=600, seed=1,
+                      dt=1.25e-3, contacts=True),
+            _fake_run(tmp_path, "c_bm_mu1_dt2.5e-3", NF_MU1, eta_r=25.0, n=600, seed=2,
+                      dt=2.5e-3, contacts=True)]
+    out = tmp_path / "out"
+    assert analyse.main([str(r) for r in runs] + ["--out", str(out), "--no-plot",
+                                                  "--earlier-rule", str(runs[1])]) == 0
+    t = pd.read_csv(out / "results.csv").set_index("run")
+    assert t.loc["a_bm_dt2e-2", "contact_rule"] == "none"
+    assert t.loc["c_bm_mu1_dt1.25e-3", "contact_rule"] == "earlier rule"
+    assert t.loc["c_bm_mu1_dt2.5e-3", "contact_rule"] == "return map"
+    new = t.loc["c_bm_mu1_dt2.5e-3"]
+    assert abs(new["z_sliding"] - 0.3) < 4 * new["z_sliding_err"] + 1e-3
+    for col, mean in (("eta_r_lubrication", 6.0), ("eta_r_repulsion", 1.0),
+                      ("eta_r_contact", 18.0), ("z_contact", 1.6)):
+        assert abs(new[col] - mean) < 4 * new[col + "_err"] + 1e-3, col
+    assert new["contact_load_max"] == pytest.approx(0.9)
+    capsys.readouterr()
+    assert analyse.main(["--markdown", "--out", str(out)]) == 0
+    md = capsys.readouterr().out
+    assert "| c: corrected pump + contacts mu = 1 (earlier rule) | 0.00125 |" in md
+    assert "| c: corrected pump + contacts mu = 1 | 0.0025 |" in md
+    contact_rows = [ln for ln in analyse.contacts_markdown(out / "results.csv").splitlines()
+                    if ln.startswith("| c:")]
+    assert len(contact_rows) == 2 and contact_rows[1].endswith("| 0.90 |")
+    # the step test: the contact series over the window (mean; the load: largest)
+    st = analyse.step_test(runs[1:], window_from=0.0, window_to=0.15).set_index("run")
+    obs = pd.read_csv(runs[2] / "observables.csv")
+    w = obs[obs["strain"] <= 0.15]
+    assert st.loc["c_bm_mu1_dt2.5e-3", "z_sliding"] == pytest.approx(w["z_sliding"].mean())
+    assert st.loc["c_bm_mu1_dt2.5e-3", "contact_load_max"] == pytest.approx(
+        w["contact_load_max"].max())
+    # frictionless runs have no contact columns to report
+    assert "z_sliding" not in analyse.step_test(runs[:1], window_from=0.0)

@@ -17,7 +17,10 @@ labelled so), with the same correlation-aware errors; ``min_gap``,
 viscosity (eta_r is the particle part, over the bulk shear rate, as everywhere in
 lubdyn). The ratio to the reference divides by the printed-pump value of the
 validation page (11.65 +- 0.06; its error propagated), the gap is relative to
-Zarraga et al.'s 16.28.
+Zarraga et al.'s 16.28. ``contact_rule`` says how the frictional contacts slid:
+``return map`` (the current rule, docs/friction.md), ``earlier rule`` for the run
+folders given with ``--earlier-rule`` (made before the return map, kept for
+comparison: "Why the earlier rule was wrong" there) and ``none`` without contacts.
 
 The step test (``--step-test``): runs of one case at several dt over the same short
 strain from the same state; for each run the window means of eta_r, N1, N2 over a
@@ -28,7 +31,8 @@ from the same case's smallest-dt run in units of the combined error and as the
 mean sample-by-sample difference at the same strains (paired, with its error), the
 Gauss-Seidel iterations per step and the CPU-s (both of the whole run folder, whose
 end strain is ``strain``: a step-test run taken further reports the longer run),
-the smallest gaps over the window, to
+the smallest gaps over the window, and where the run has contacts the window means
+of ``z_contact`` and ``z_sliding`` and the largest ``contact_load_max``, to
 ``step_test.csv`` (and ``step_test.png``, eta_r against strain per case)::
 
     python docs/studies/phi45_physics/analyse.py --step-test runs/phi45_physics/*_dt*
@@ -71,8 +75,16 @@ def _law_and_friction(scene: dict) -> tuple[str, float]:
     return law, mu
 
 
-def analyse_run(run_dir: Path, min_strain: float | None = None) -> dict:
-    """One row of ``results.csv`` for the run in ``run_dir``."""
+#: ``contact_rule`` of a frictional run made before the return map
+EARLIER_RULE = "earlier rule"
+#: ``contact_rule`` of a frictional run with the current Coulomb rule
+RETURN_MAP = "return map"
+
+
+def analyse_run(run_dir: Path, min_strain: float | None = None,
+                earlier_rule: bool = False) -> dict:
+    """One row of ``results.csv`` for the run in ``run_dir`` (``earlier_rule``: the
+    run was made with the stick-slip rule before the return map)."""
     run_dir = Path(run_dir)
     summary = json.loads((run_dir / "summary.json").read_text())
     scene = summary.get("scene", {})
@@ -83,7 +95,10 @@ def analyse_run(run_dir: Path, min_strain: float | None = None) -> dict:
     st = steady_state(df, cols, min_strain=min_strain)
     law, mu = _law_and_friction(scene)
     row = {"case": run_dir.name.split("_dt")[0], "run": run_dir.name, "law": law,
-           "friction_mu": mu, "dt": float(summary["dt"]),
+           "friction_mu": mu,
+           "contact_rule": ("none" if mu == 0 else EARLIER_RULE if earlier_rule
+                            else RETURN_MAP),
+           "dt": float(summary["dt"]),
            "strain": float(df["strain"].iloc[-1]), "steady": bool(st.detected),
            "window_from": st.strain_from, "window_to": st.strain_to,
            "effective_samples": st.n_effective,
@@ -110,12 +125,17 @@ def analyse_run(run_dir: Path, min_strain: float | None = None) -> dict:
     return row
 
 
-def analyse(run_dirs, min_strain: float | None = None) -> pd.DataFrame:
-    """The table: one row per run folder, in the order given."""
-    return pd.DataFrame([analyse_run(d, min_strain) for d in run_dirs])
+def analyse(run_dirs, min_strain: float | None = None, earlier_rule=()) -> pd.DataFrame:
+    """The table: one row per run folder, in the order given; the folders also in
+    ``earlier_rule`` are marked as made with the earlier stick-slip rule."""
+    earlier = {Path(d).resolve() for d in earlier_rule}
+    return pd.DataFrame([analyse_run(d, min_strain, Path(d).resolve() in earlier)
+                         for d in run_dirs])
 
 
 STEP_COLUMNS = ("eta_r", "N1", "N2")
+#: contact series of the step test: window means (the load: its largest value)
+STEP_CONTACT = ("z_contact", "z_sliding", "contact_load_max")
 
 
 def step_test(run_dirs, window_from: float = 0.25,
@@ -143,6 +163,9 @@ def step_test(run_dirs, window_from: float = 0.25,
         for c in STEP_COLUMNS:
             st = series_stats(w[c].to_numpy())
             row[c], row[c + "_err"] = st.mean, st.error
+        for c in STEP_CONTACT:
+            if c in w.columns:
+                row[c] = float(w[c].max() if c == "contact_load_max" else w[c].mean())
         row["_window"] = w.set_index(np.round(w["strain"].to_numpy(), 6))
         rows.append(row)
     out = pd.DataFrame(rows)
@@ -183,6 +206,14 @@ def _pm(x: float, e: float) -> str:
     return f"{x:.{d}f} ± {e:.{d}f}"
 
 
+def _label(r) -> str:
+    """The case's label, with the contact rule of a run made with the earlier one."""
+    lab = LABELS.get(r["case"], r["case"])
+    if r.get("contact_rule") == EARLIER_RULE:
+        lab += " (earlier rule)"
+    return lab
+
+
 def results_markdown(csv_path: Path) -> str:
     """The results table of docs/near_field.md, rendered from ``results.csv``."""
     t = pd.read_csv(csv_path)
@@ -191,7 +222,7 @@ def results_markdown(csv_path: Path) -> str:
            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for _, r in t.iterrows():
         out.append(
-            f"| {LABELS.get(r['case'], r['case'])} | {r['dt']:g} | {r['strain']:.2f} "
+            f"| {_label(r)} | {r['dt']:g} | {r['strain']:.2f} "
             f"| {'yes' if r['steady'] else 'no'} "
             f"| {r['window_from']:.2f}–{r['window_to']:.2f} | {r['effective_samples']:.1f} "
             f"| {_pm(r['one_plus_eta_r'], r['one_plus_eta_r_err'])} "
@@ -199,6 +230,29 @@ def results_markdown(csv_path: Path) -> str:
             f"| {r['slip']:.3f} | {r['cpu_s']:.0f} "
             f"| {_pm(r['ratio_to_printed_pump'], r['ratio_err'])} "
             f"| {100 * r['gap_to_zarraga']:+.1f} % |")
+    return "\n".join(out) + "\n"
+
+
+#: the contact columns of ``contacts_markdown``
+CONTACT_SPLIT = ("eta_r_contact", "eta_r_lubrication", "eta_r_repulsion", "z_contact",
+                 "z_sliding")
+
+
+def contacts_markdown(csv_path: Path) -> str:
+    """The contact table of docs/near_field.md (frictional rows of ``results.csv``):
+    the stress split (contact, lubrication, repulsion parts of eta_r), the contacts
+    and sliding contacts per particle, and the largest spring load over the window."""
+    t = pd.read_csv(csv_path)
+    t = t[t["friction_mu"] > 0]
+    out = ["| case | dt | window (strain) | eta_r | contact | lubrication | repulsion "
+           "| z_contact | z_sliding | largest load / spring capacity |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for _, r in t.iterrows():
+        cells = " | ".join(_pm(r[c], r[c + "_err"]) for c in CONTACT_SPLIT)
+        out.append(f"| {_label(r)} | {r['dt']:g} "
+                   f"| {r['window_from']:.2f}–{r['window_to']:.2f} "
+                   f"| {_pm(r['eta_r'], r['eta_r_err'])} | {cells} "
+                   f"| {r['contact_load_max']:.2f} |")
     return "\n".join(out) + "\n"
 
 
@@ -241,14 +295,17 @@ def figure(table: pd.DataFrame, run_dirs, path: Path) -> None:
     ax.axhspan(REFERENCE[0] - REFERENCE[1], REFERENCE[0] + REFERENCE[1], color="0.7")
     ax.axhline(REFERENCE[0], color="0.4", lw=1, label="printed pump, frictionless (reference)")
     ax.axhline(ZARRAGA, color="C2", lw=1.5, ls="--", label="Zarraga et al. 2000")
-    ax.set_xticks(x, [f"{c}\ndt {d:g}" for c, d in zip(table["case"], table["dt"])],
-                  fontsize=8)
+    ax.set_xticks(x, [f"{c}\ndt {d:g}" + ("\n(earlier rule)" if r == EARLIER_RULE else "")
+                      for c, d, r in zip(table["case"], table["dt"],
+                                         table.get("contact_rule", [""] * len(table)))],
+                  fontsize=7)
     ax.set_ylabel("1 + eta_r (window mean)")
     ax.set_title("phi 0.45, box 32, walls (red: not steady)", fontsize=9)
     ax.legend(fontsize=8, loc="upper left")
     for d, (_, r) in zip(run_dirs, table.iterrows()):
         df = pd.read_csv(Path(d) / "observables.csv")
-        line, = bx.plot(df["strain"], 1.0 + df["eta_r"], lw=0.6, label=r["run"])
+        label = r["run"] + (" (earlier rule)" if r.get("contact_rule") == EARLIER_RULE else "")
+        line, = bx.plot(df["strain"], 1.0 + df["eta_r"], lw=0.6, label=label)
         bx.axvspan(r["window_from"], r["window_to"], color=line.get_color(), alpha=0.08)
         bx.hlines(r["one_plus_eta_r"], r["window_from"], r["window_to"],
                   color=line.get_color(), lw=2)
@@ -269,6 +326,9 @@ def main(argv=None) -> int:
     ap.add_argument("--min-strain", type=float, default=None,
                     help="earliest window start (default: the scene's steady_strain)")
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--earlier-rule", nargs="*", type=Path, default=[], metavar="RUN",
+                    help="of the run folders, those made with the stick-slip rule before "
+                         "the return map (marked so in results.csv)")
     ap.add_argument("--markdown", action="store_true",
                     help="print the results table of OUT/results.csv as markdown and stop")
     ap.add_argument("--step-test", action="store_true",
@@ -284,7 +344,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     if a.markdown:
-        print(results_markdown(a.out / "results.csv"), end="")
+        print(results_markdown(a.out / "results.csv"))
+        print(contacts_markdown(a.out / "results.csv"), end="")
         return 0
     if not a.runs:
         ap.error("give at least one run folder")
@@ -293,10 +354,12 @@ def main(argv=None) -> int:
         st.to_csv(a.out / f"step_test{a.suffix}.csv", index=False, float_format="%.8g")
         if not a.no_plot:
             step_figure(st, a.runs, a.out / f"step_test{a.suffix}.png")
-        print(st[["run", "status", "gs_iterations_per_step", "eta_r", "eta_r_err", "eta_r_z",
-                  "N1_z", "N2_z", "eta_r_paired", "eta_r_paired_err", "min_gap", "min_wall_gap", "cpu_s"]].to_string(index=False))
+        show = ["run", "status", "gs_iterations_per_step", "eta_r", "eta_r_err", "eta_r_z",
+                "N1_z", "N2_z", "eta_r_paired", "eta_r_paired_err", "min_gap",
+                "min_wall_gap", "cpu_s"] + [c for c in STEP_CONTACT if c in st]
+        print(st[show].to_string(index=False))
         return 0
-    table = analyse(a.runs, a.min_strain)
+    table = analyse(a.runs, a.min_strain, a.earlier_rule)
     table.to_csv(a.out / "results.csv", index=False, float_format="%.8g")
     if not a.no_plot:
         figure(table, a.runs, a.out / "results.png")
