@@ -57,7 +57,7 @@ LARGE_FRACTION = 1.0 / (1.0 + RATIO ** 3)
 ROW_FIELDS = ("case", "phi", "mu", "box", "seed", "N", "kn_over_fv", "dt", "strain",
               "status", "steady", "eta_r", "eta_r_err", "eta_r_last_half",
               "eta_r_last_half_err", "eta_r_contact", "z_contact", "z_friction",
-              "contact_load_max", "min_gap", "cpu_s", "scene_key", "error")
+              "contact_load_max", "min_gap", "cpu_s", "scene_key", "error", "more_strain")
 
 
 def dt_for(phi: float) -> float:
@@ -186,7 +186,8 @@ def collect_row(case: Case, out, error: str = "") -> dict:
     the data, blocking error bar; empty when no steady state was detected);
     ``eta_r_last_half`` the plain mean over the last half of the strain (4 blocks),
     reported as well because short runs near jamming are often not detected as
-    steady."""
+    steady; ``more_strain`` the steady test's estimate of the strain still
+    needed when it found none."""
     import pandas as pd
 
     out = Path(out)
@@ -207,6 +208,8 @@ def collect_row(case: Case, out, error: str = "") -> dict:
         if row["steady"]:
             row["eta_r"] = st.get("eta_r", "")
             row["eta_r_err"] = st.get("eta_r_err", "")
+        elif st.get("more_strain") is not None:
+            row["more_strain"] = st["more_strain"]
     obs = out / "observables.csv"
     if obs.exists():
         df = pd.read_csv(obs)
@@ -230,9 +233,14 @@ def read_rows(path: Path) -> list:
 
 
 def append_row(path: Path, row: dict, fields=ROW_FIELDS) -> None:
-    """Append one row to cases.csv (header ``fields`` on the first)."""
+    """Append one row to cases.csv (header ``fields`` on the first; a table that
+    exists keeps its own header, so a row is never written under the wrong
+    columns when ``fields`` has grown since the table was begun)."""
     path = Path(path)
-    new = not path.exists()
+    new = not path.exists() or path.stat().st_size == 0
+    if not new:
+        with open(path, newline="") as fh:
+            fields = next(csv.reader(fh), None) or fields
     with open(path, "a", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         if new:

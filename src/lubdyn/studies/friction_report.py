@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["fit_phi_j", "fit_free_exponent", "points", "write_report", "markdown_tables",
-           "main"]
+__all__ = ["fit_phi_j", "fit_free_exponent", "row_value", "points", "write_report",
+           "markdown_tables", "main"]
 
 
 def fit_phi_j(phi, eta_r, err=None) -> dict:
@@ -107,6 +107,16 @@ def _f(x) -> float:
         return math.nan
 
 
+def row_value(r) -> tuple[float, float, bool]:
+    """``(eta_r, err, steady)`` of one row of cases.csv: the detected steady mean
+    and its error when there is one, otherwise the mean of the last half of the
+    strain and its four-block error (``steady`` False)."""
+    steady = str(r.get("steady")) == "True" and math.isfinite(_f(r.get("eta_r")))
+    if steady:
+        return _f(r["eta_r"]), _f(r.get("eta_r_err")), True
+    return _f(r.get("eta_r_last_half")), _f(r.get("eta_r_last_half_err")), False
+
+
 def points(rows) -> dict:
     """``{mu: [(phi, eta_r, err, steady, case), ...]}`` of the usable rows: runs
     that completed; ``eta_r`` the detected steady mean, otherwise the mean of the
@@ -115,9 +125,7 @@ def points(rows) -> dict:
     for r in rows:
         if r.get("status") != "completed":
             continue
-        steady = str(r.get("steady")) == "True" and math.isfinite(_f(r.get("eta_r")))
-        eta = _f(r["eta_r"]) if steady else _f(r.get("eta_r_last_half"))
-        err = _f(r["eta_r_err"]) if steady else _f(r.get("eta_r_last_half_err"))
+        eta, err, steady = row_value(r)
         if not math.isfinite(eta):
             continue
         out.setdefault(_f(r["mu"]), []).append((_f(r["phi"]), eta, err, steady, r["case"]))
