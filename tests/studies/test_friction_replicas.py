@@ -138,4 +138,30 @@ def test_report_command_writes_its_files(tmp_path, capsys):
     assert len(read_rows(tmp_path / "replicas.csv")) == 4
     text = (tmp_path / "tables.md").read_text()
     assert "| 0 | 10.7 | replicas | 3 (0.45, 0.5, 0.54) | 0.640" in text
+    # the box-15 run against the box-10.7 replicas at phi 0.50: the true ratio
+    ratio = (1 - 0.5 / 0.63) ** -2 / (1 - 0.5 / 0.64) ** -2
+    assert f"| 0 | 0.50 | 10.7 | {(1 - 0.5 / 0.64) ** -2:.3g} ± " in text
+    assert f"| {ratio:.2f} ± " in text
     assert main([]) == 2 and "usage" in capsys.readouterr().err
+
+
+def test_box_ratio_and_the_fit_at_the_larger_box_phis(tmp_path):
+    """Box 15 runs at two of the three phi of box 10.7: the ratio carries both
+    errors, and box 10.7 gets a fit over those two phi alone."""
+    from lubdyn.studies.friction_replicas import box_ratios, write_replica_report
+
+    for p in (0.45, 0.50, 0.54):
+        for s, c in ((1, 1.1), (2, 0.9)):
+            append_row(tmp_path / "cases.csv",
+                       _row(p, 1.0, 10.7, s, c * 2 * (1 - p / 0.6) ** -2 - 1, 0.5))
+    for p in (0.50, 0.54):
+        append_row(tmp_path / "cases.csv", _row(p, 1.0, 15.0, 1, (1 - p / 0.6) ** -2 - 1, 1.0))
+    groups, fits = write_replica_report(tmp_path, plot=False)
+    r = box_ratios(groups)
+    assert [x["phi"] for x in r] == [0.50, 0.54]
+    a = 2 * (1 - 0.5 / 0.6) ** -2
+    assert r[0]["ratio"] == pytest.approx(0.5) and r[0]["small"] == pytest.approx(a)
+    se = 0.1 * a                          # sd of 1.1 a and 0.9 a over sqrt(2)
+    assert r[0]["ratio_err"] == pytest.approx(0.5 * math.hypot(se / a, 1.0 / (0.5 * a)))
+    sub = {f["method"]: f for f in fits[(1.0, 10.7)]}["replicas at the phi of box 15"]
+    assert sub["phis"] == [0.50, 0.54] and sub["phi_J"] == pytest.approx(0.6)

@@ -46,7 +46,7 @@ import numpy as np
 from ..sweep.replicas import chi2_consistency
 from .friction_report import _f, fit_phi_j, row_value
 
-__all__ = ["replica_points", "pooled_chi2", "fit_sets", "write_replica_report",
+__all__ = ["replica_points", "pooled_chi2", "fit_sets", "box_ratios", "write_replica_report",
            "replica_tables", "recollect_table", "main"]
 
 
@@ -93,6 +93,31 @@ def pooled_chi2(groups: dict) -> dict:
     return {"chi2": float(chi2), "dof": int(dof), "chi2_per_dof": float(chi2 / dof),
             "band": [float(stats.chi2.ppf(0.005, dof) / dof),
                      float(stats.chi2.ppf(0.995, dof) / dof)]}
+
+
+def _value(g) -> tuple[float, float]:
+    """``1 + eta_r`` of a point and its error: the replica mean and standard error
+    with two runs or more, the one run and its block error otherwise."""
+    if g["n"] >= 2:
+        return 1.0 + g["mean"], g["replica_se"]
+    q = g["runs"][0]
+    return 1.0 + q[1], q[2]
+
+
+def box_ratios(groups: dict) -> list:
+    """For every mu and phi run in two boxes: ``1 + eta_r`` in each
+    (:func:`_value`) and the ratio larger box / smaller box with its error
+    (relative errors added in quadrature)."""
+    out = []
+    for (mu, box), g in groups.items():
+        for other in sorted(b for m, b in groups if m == mu and b > box):
+            for phi in sorted(set(g) & set(groups[(mu, other)])):
+                (a, ea), (b, eb) = _value(g[phi]), _value(groups[(mu, other)][phi])
+                r = b / a
+                out.append({"mu": mu, "phi": phi, "box": box, "other": other, "small": a,
+                            "small_err": ea, "large": b, "large_err": eb, "ratio": r,
+                            "ratio_err": r * math.hypot(ea / a, eb / b)})
+    return out
 
 
 def _fit(phi, eta, err, method: str) -> dict | None:
@@ -145,6 +170,12 @@ def write_replica_report(folder, plot: bool = True) -> tuple[dict, dict]:
     folder = Path(folder)
     groups = replica_points(read_rows(folder / "cases.csv"))
     fits = {key: fit_sets(g) for key, g in groups.items()}
+    for (mu, box), g in groups.items():
+        for other in sorted(b for m, b in groups if m == mu and b > box):
+            same = {phi: v for phi, v in g.items() if phi in groups[(mu, other)]}
+            for f in fit_sets(same):
+                if f["method"] == "replicas":
+                    fits[(mu, box)].append({**f, "method": f"replicas at the phi of box {other:g}"})
     with open(folder / "replicas.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["mu", "box", "phi", "n_runs", "n_steady", "one_plus_eta_r_mean",
@@ -238,6 +269,13 @@ def replica_tables(groups: dict, fits: dict) -> str:
             ch = f"{f['chi2_dof']:.2g}" if math.isfinite(f["chi2_dof"]) else "–"
             lines.append(f"| {mu:g} | {box:g} | {f['method']} | {f['n']} "
                          f"({', '.join(f'{p:g}' for p in f['phis'])}) | {pj} | {ch} |")
+    lines += ["", "| mu | phi | box | 1 + eta_r | box | 1 + eta_r | ratio (larger / smaller) |",
+              "|---|---|---|---|---|---|---|"]
+    for row in box_ratios(groups):
+        lines.append(f"| {row['mu']:g} | {row['phi']:.2f} | {row['box']:g} | "
+                     f"{row['small']:.3g} ± {row['small_err']:.2g} | {row['other']:g} | "
+                     f"{row['large']:.3g} ± {row['large_err']:.2g} | "
+                     f"{row['ratio']:.2f} ± {row['ratio_err']:.2f} |")
     lines += ["", "| mu | box | pooled chi2/dof of the runs about their replica means "
               "[99 % band] | dof |", "|---|---|---|---|"]
     for key, gs in groups.items():
