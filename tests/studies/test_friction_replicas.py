@@ -165,3 +165,21 @@ def test_box_ratio_and_the_fit_at_the_larger_box_phis(tmp_path):
     assert r[0]["ratio_err"] == pytest.approx(0.5 * math.hypot(se / a, 1.0 / (0.5 * a)))
     sub = {f["method"]: f for f in fits[(1.0, 10.7)]}["replicas at the phi of box 15"]
     assert sub["phis"] == [0.50, 0.54] and sub["phi_J"] == pytest.approx(0.6)
+
+
+def test_strain_windows(tmp_path):
+    from lubdyn.studies.friction_replicas import strain_windows
+
+    d = tmp_path / "run"
+    d.mkdir()
+    s = np.round(np.arange(1, 151) * 0.02, 6)                  # strain 0.02 ... 3
+    eta = np.where(s <= 1.0, 10.0, np.where(s <= 2.0, 20.0, 30.0)) + (np.arange(150) % 2)
+    (d / "observables.csv").write_text(
+        "strain,eta_r\n" + "".join(f"{a},{b}\n" for a, b in zip(s, eta, strict=True)))
+    rows = strain_windows([d], tmp_path / "w.csv")
+    assert [(r["from"], r["to"]) for r in rows] == [(0.5, 1.0), (1.0, 2.0), (2.0, 3.0)]
+    # window 1-2 holds strain 1.0 (eta 10 or 11) and 1.02-2.0 (20 or 21)
+    w = eta[(s >= 1.0) & (s <= 2.0)]
+    assert rows[1]["one_plus_eta_r"] == pytest.approx(1 + w.mean())
+    assert rows[2]["one_plus_eta_r"] == pytest.approx(1 + eta[s >= 2.0].mean())
+    assert rows[0]["block_err"] >= 0 and len(read_rows(tmp_path / "w.csv")) == 3

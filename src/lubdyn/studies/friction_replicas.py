@@ -47,7 +47,7 @@ from ..sweep.replicas import chi2_consistency
 from .friction_report import _f, fit_phi_j, row_value
 
 __all__ = ["replica_points", "pooled_chi2", "fit_sets", "box_ratios", "write_replica_report",
-           "replica_tables", "recollect_table", "main"]
+           "replica_tables", "recollect_table", "strain_windows", "main"]
 
 
 def replica_points(rows) -> dict:
@@ -309,6 +309,34 @@ def recollect_table(table, runs_dirs, out) -> int:
             n += 1
         append_row(Path(out), r)
     return n
+
+
+def strain_windows(run_dirs, out, width: float = 1.0, start: float = 0.5) -> list:
+    """Means of ``eta_r`` over consecutive strain windows of ``width`` (the first
+    from ``start`` to 1, then 1-2, 2-3, ...) in each run folder of ``run_dirs``,
+    each with the error of its four block means (as a short run's last half has):
+    how much a one-unit window of a long run moves, against its own error bar.
+    Written to ``out`` (csv); returns the rows."""
+    import pandas as pd
+
+    from .friction_jamming import _mean_err
+
+    rows = []
+    for d in run_dirs:
+        df = pd.read_csv(Path(d) / "observables.csv")
+        edges = [start] + list(np.arange(1.0, df["strain"].max() + 1e-9, width))
+        for a, b in zip(edges[:-1], edges[1:], strict=False):
+            w = df["eta_r"][(df["strain"] >= a) & (df["strain"] <= b)]
+            m, e = _mean_err(w)
+            rows.append({"case": Path(d).name, "from": float(a), "to": float(b),
+                         "one_plus_eta_r": 1.0 + m, "block_err": e})
+    with open(out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=["case", "from", "to", "one_plus_eta_r", "block_err"])
+        w.writeheader()
+        for r in rows:
+            w.writerow({**r, "one_plus_eta_r": f"{r['one_plus_eta_r']:.4g}",
+                        "block_err": f"{r['block_err']:.3g}"})
+    return rows
 
 
 def main(argv=None) -> int:
