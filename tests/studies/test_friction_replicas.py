@@ -172,8 +172,8 @@ def test_strain_windows(tmp_path):
 
     d = tmp_path / "run"
     d.mkdir()
-    s = np.round(np.arange(1, 151) * 0.02, 6)                  # strain 0.02 ... 3
-    eta = np.where(s <= 1.0, 10.0, np.where(s <= 2.0, 20.0, 30.0)) + (np.arange(150) % 2)
+    s = np.round(np.arange(1, 150) * 0.02, 6)          # strain 0.02 ... 2.98: 3 windows
+    eta = np.where(s <= 1.0, 10.0, np.where(s <= 2.0, 20.0, 30.0)) + (np.arange(149) % 2)
     (d / "observables.csv").write_text(
         "strain,eta_r\n" + "".join(f"{a},{b}\n" for a, b in zip(s, eta, strict=True)))
     rows = strain_windows([d], tmp_path / "w.csv")

@@ -34,12 +34,21 @@ for s in 1 2; do
   $S --phis 0.54 --mus 1 --box 15 --strain 1 --seed $s --dt 1.25e-3
 done
 $S --phis 0.56 --mus 1 --box 15 --strain 1 --seed 1 --dt 1.25e-3
-$S --phis 0.50 --mus 0 --box 15 --strain 2 --seed 1
-$S --phis 0.54 0.56 --mus 0 --box 15 --strain 1 --seed 1
+for s in 1 2; do
+  $S --phis 0.50 --mus 0 --box 15 --strain 2 --seed $s
+  $S --phis 0.54 0.56 --mus 0 --box 15 --strain 1 --seed $s
+done
 
 # 3. longer strains where the steady test asked for a few more (a fourth packing each)
 $S --phis 0.54 --mus 1 --box 10.7 --strain 4 --seed 4 --dt 1.25e-3
 $S --phis 0.52 --mus 1 --box 10.7 --strain 6 --seed 4 --dt 1.25e-3
+$S --phis 0.50 --mus 0 --box 10.7 --strain 20 --seed 4
+$S --phis 0.56 --mus 0 --box 10.7 --strain 10 --seed 4
+
+# 4. frictionless points nearer their jamming fraction
+for s in 1 2 3; do
+  $S --phis 0.58 0.60 --mus 0 --box 10.7 --strain 1 --seed $s
+done
 
 # the table with the current columns (more_strain from the run folders), the report
 python -c "from lubdyn.studies.friction_replicas import recollect_table as r; r('$RAW', ['$R/runs'], '$D/cases.csv')"

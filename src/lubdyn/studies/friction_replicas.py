@@ -324,7 +324,8 @@ def strain_windows(run_dirs, out, width: float = 1.0, start: float = 0.5) -> lis
     rows = []
     for d in run_dirs:
         df = pd.read_csv(Path(d) / "observables.csv")
-        edges = [start] + list(np.arange(1.0, df["strain"].max() + 1e-9, width))
+        # the last window ends at the run's end even when the last sample falls short of it
+        edges = [start] + list(np.arange(1.0, df["strain"].max() + 0.05 * width, width))
         for a, b in zip(edges[:-1], edges[1:], strict=False):
             w = df["eta_r"][(df["strain"] >= a) & (df["strain"] <= b)]
             m, e = _mean_err(w)
