@@ -233,8 +233,9 @@ def _plot(folder: Path, groups: dict, fits: dict) -> None:
     ax.set_yscale("log")
     ax.set_xlabel("phi")
     ax.set_ylabel("1 + eta_r")
-    ax.set_title("high-stress limit: dots runs, circles replica mean +- se "
-                 f"(box {boxes[0]:g}); triangles box {boxes[-1]:g}", fontsize=8)
+    ax.set_ylim(5, 1e4)
+    ax.set_title(f"high-stress limit; runs: dots (box {boxes[0]:g}), triangles (box "
+                 f"{boxes[-1]:g}); replica mean +- se: circles, squares", fontsize=8)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(folder / "eta_phi.png", dpi=110)
