@@ -165,6 +165,12 @@ def test_box_ratio_and_the_fit_at_the_larger_box_phis(tmp_path):
     assert r[0]["ratio_err"] == pytest.approx(0.5 * math.hypot(se / a, 1.0 / (0.5 * a)))
     sub = {f["method"]: f for f in fits[(1.0, 10.7)]}["replicas at the phi of box 15"]
     assert sub["phis"] == [0.50, 0.54] and sub["phi_J"] == pytest.approx(0.6)
+    # once box 15 has replicas at two phi, a single run at a third is left out
+    for p, s in ((0.50, 2), (0.54, 2), (0.45, 1)):
+        append_row(tmp_path / "cases.csv", _row(p, 1.0, 15.0, s, (1 - p / 0.6) ** -2 - 1, 1.0))
+    _, fits = write_replica_report(tmp_path, plot=False)
+    sub = {f["method"]: f for f in fits[(1.0, 10.7)]}["replicas at the phi of box 15"]
+    assert sub["phis"] == [0.50, 0.54]
 
 
 def test_strain_windows(tmp_path):

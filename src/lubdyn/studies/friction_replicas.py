@@ -172,7 +172,12 @@ def write_replica_report(folder, plot: bool = True) -> tuple[dict, dict]:
     fits = {key: fit_sets(g) for key, g in groups.items()}
     for (mu, box), g in groups.items():
         for other in sorted(b for m, b in groups if m == mu and b > box):
-            same = {phi: v for phi, v in g.items() if phi in groups[(mu, other)]}
+            # the phi the larger box's replica fit uses (those with two runs or
+            # more), or all of its phi when it has fewer than two such
+            big = groups[(mu, other)]
+            use = [phi for phi, v in big.items() if v["n"] >= 2]
+            use = use if len(use) >= 2 else list(big)
+            same = {phi: v for phi, v in g.items() if phi in use}
             for f in fit_sets(same):
                 if f["method"] == "replicas":
                     fits[(mu, box)].append({**f, "method": f"replicas at the phi of box {other:g}"})
