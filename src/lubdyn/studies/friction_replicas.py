@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sweep.replicas import chi2_consistency
-from .friction_report import _f, fit_phi_j, row_value
+from .friction_report import _f, fit_phi_j, usable_rows
 
 __all__ = ["replica_points", "pooled_chi2", "fit_sets", "box_ratios", "write_replica_report",
            "replica_tables", "recollect_table", "strain_windows", "main"]
@@ -53,15 +53,10 @@ __all__ = ["replica_points", "pooled_chi2", "fit_sets", "box_ratios", "write_rep
 def replica_points(rows) -> dict:
     """``{(mu, box): {phi: group}}`` of the completed rows; a group is
     :func:`~lubdyn.sweep.replicas.chi2_consistency` of the runs' ``eta_r``
-    (:func:`~lubdyn.studies.friction_report.row_value`) plus ``runs``: the
+    (:func:`~lubdyn.studies.friction_report.usable_rows`) plus ``runs``: the
     ``(seed, eta_r, err, steady, case)`` of each run."""
     runs: dict = {}
-    for r in rows:
-        if r.get("status") != "completed":
-            continue
-        eta, err, steady = row_value(r)
-        if not math.isfinite(eta):
-            continue
+    for r, eta, err, steady in usable_rows(rows):
         key = (_f(r["mu"]), _f(r["box"]))
         runs.setdefault(key, {}).setdefault(_f(r["phi"]), []).append(
             (int(_f(r["seed"])), eta, err, steady, r["case"]))

@@ -117,17 +117,23 @@ def row_value(r) -> tuple[float, float, bool]:
     return _f(r.get("eta_r_last_half")), _f(r.get("eta_r_last_half_err")), False
 
 
+def usable_rows(rows):
+    """The rows of runs that completed with a finite value, each as ``(row, eta_r,
+    err, steady)`` (:func:`row_value`)."""
+    for r in rows:
+        if r.get("status") != "completed":
+            continue
+        eta, err, steady = row_value(r)
+        if math.isfinite(eta):
+            yield r, eta, err, steady
+
+
 def points(rows) -> dict:
     """``{mu: [(phi, eta_r, err, steady, case), ...]}`` of the usable rows: runs
     that completed; ``eta_r`` the detected steady mean, otherwise the mean of the
     last half of the strain (``steady`` False)."""
     out: dict = {}
-    for r in rows:
-        if r.get("status") != "completed":
-            continue
-        eta, err, steady = row_value(r)
-        if not math.isfinite(eta):
-            continue
+    for r, eta, err, steady in usable_rows(rows):
         out.setdefault(_f(r["mu"]), []).append((_f(r["phi"]), eta, err, steady, r["case"]))
     return {mu: sorted(v) for mu, v in sorted(out.items())}
 
