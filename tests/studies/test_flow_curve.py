@@ -45,6 +45,31 @@ def test_flow_case_scenes():
     assert [c.gdot_star for c in flow_cases([0.5, 0.56], [0.0, 0.1])] == [0.0, 0.1, 0.0, 0.1]
 
 
+def test_acceleration_option_reaches_the_integrator():
+    """``--acceleration none`` regenerates the plain-iteration runs made before Anderson
+    became the default: the scene names it (so its key and run folder differ), the
+    built integrator uses it; without the option the scene is unchanged and the
+    integrator's default (Anderson, the scene has contact laws) applies."""
+    from lubdyn.scene import build_simulation, load_scene
+
+    base = FlowCase(0.50, 0.05, box=9.0, strain=0.01)
+    assert "acceleration" not in base.scene()["integrator"]
+    got = {}
+    for acc in (None, "none", "anderson"):
+        c = FlowCase(0.50, 0.05, box=9.0, strain=0.01, acceleration=acc)
+        sc = c.scene()
+        if acc is not None:
+            assert sc["integrator"]["acceleration"] == acc and c.name.endswith("_" + acc)
+            sc["integrator"].pop("acceleration")
+        assert sc == base.scene()
+        sim = build_simulation(load_scene(c.scene()))
+        sim.run(steps=1)
+        got[acc] = sim.integrator.acceleration
+    assert got == {None: "anderson", "none": "none", "anderson": "anderson"}
+    cases = flow_cases([0.6], [0.01, math.inf], acceleration="none")
+    assert [c.acceleration for c in cases] == ["none", "none"]
+
+
 def _rows(phi, gs, es, fs=None):
     fs = fs or [0.5] * len(gs)
     return [{"case": f"{phi}_{g}", "phi": phi, "seed": 1, "gdot_star": g, "status": "completed",

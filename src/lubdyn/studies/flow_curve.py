@@ -33,6 +33,7 @@ rate that is not monotonic); continuous thickening as ``0 < d ln eta / d ln sigm
     python -m lubdyn.studies.flow_curve --runs RUN_DIR \\
         --table docs/studies/flow_curves/cases.csv --phis 0.50 --strain 2 \\
         [--rates 0 0.02 0.05 0.1 0.3 1 inf] [--box 10.7] [--seed 1] [--inline] [--rebuild]
+        [--acceleration none]
     python -m lubdyn.studies.flow_curve_report docs/studies/flow_curves
 
 Every case is one :class:`~lubdyn.batch.BatchTask`; its row is appended to the
@@ -77,8 +78,10 @@ FLOW_FIELDS = ("case", "phi", "gdot_star", "mu", "f_cl_over_fv", "box", "seed", 
 class FlowCase:
     """One point of a flow curve: volume fraction, ``gdot* = F_v/F_CL`` (0: the
     frictionless limit, inf: constant friction), box [a], packing seed, strain,
-    contact stiffness [F_v/a], time step (None: the jamming study's) and the
-    strain between samples."""
+    contact stiffness [F_v/a], time step (None: the jamming study's), the
+    strain between samples and the acceleration of the iterated step (None: the
+    integrator's default, Anderson with contact laws; ``"none"``: the plain
+    Gauss-Seidel iteration the runs before that default were made with)."""
 
     phi: float
     gdot_star: float
@@ -88,6 +91,7 @@ class FlowCase:
     kn: float = 1e6
     dt: float | None = None
     sample_strain: float = 0.02
+    acceleration: str | None = None
 
     @property
     def mu(self) -> float:
@@ -102,7 +106,8 @@ class FlowCase:
 
     @property
     def name(self) -> str:
-        return f"phi{self.phi:.3f}_g{self.gdot_star:g}_L{self.box:g}_s{self.seed}"
+        acc = "" if self.acceleration is None else f"_{self.acceleration}"
+        return f"phi{self.phi:.3f}_g{self.gdot_star:g}_L{self.box:g}_s{self.seed}{acc}"
 
     #: the columns of this study's rows (cases.csv)
     fields = FLOW_FIELDS
@@ -122,15 +127,19 @@ class FlowCase:
                         self.sample_strain, self.dt)
         sc["title"] = f"flow_curve_phi{self.phi:.3f}_g{self.gdot_star:g}"
         sc["interactions"][2]["f_cl"] = self.f_cl
+        if self.acceleration is not None:
+            sc["integrator"]["acceleration"] = self.acceleration
         return sc
 
 
 def flow_cases(phis, rates, box: float = 10.7, seed: int = 1, strain: float = 2.0,
-               kn: float = 1e6, dt: float | None = None) -> list:
+               kn: float = 1e6, dt: float | None = None,
+               acceleration: str | None = None) -> list:
     """The cases of the given volume fractions and rates ``gdot*`` (``dt`` None: the
-    jamming study's rule, :func:`~lubdyn.studies.friction_jamming.dt_for`)."""
-    return [FlowCase(float(p), float(g), box, seed, strain, kn, dt) for p in phis
-            for g in rates]
+    jamming study's rule, :func:`~lubdyn.studies.friction_jamming.dt_for`;
+    ``acceleration`` None: the integrator's default)."""
+    return [FlowCase(float(p), float(g), box, seed, strain, kn, dt,
+                     acceleration=acceleration) for p in phis for g in rates]
 
 
 def run_flow_case(arg) -> dict:
@@ -207,13 +216,16 @@ def main(argv=None) -> int:
     ap.add_argument("--kn", type=float, default=1e6, help="contact stiffness [F_v/a]")
     ap.add_argument("--dt", type=float, default=None,
                     help="time step of every case (default: 5e-3 up to phi 0.52, 2e-3 above)")
+    ap.add_argument("--acceleration", choices=("anderson", "none"), default=None,
+                    help="acceleration of the iterated step (default: the integrator's, "
+                         "anderson with contact laws; none: plain Gauss-Seidel)")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--inline", action="store_true", help="run in this process")
     ap.add_argument("--force", action="store_true")
     ap.add_argument("--rebuild", action="store_true",
                     help="only rewrite the table from the existing run folders")
     a = ap.parse_args(argv)
-    cases = flow_cases(a.phis, a.rates, a.box, a.seed, a.strain, a.kn, a.dt)
+    cases = flow_cases(a.phis, a.rates, a.box, a.seed, a.strain, a.kn, a.dt, a.acceleration)
     if a.rebuild:
         rows = rebuild_table(cases, a.runs, a.table)
         print(f"{len(rows)} rows written to {a.table}")
