@@ -18,6 +18,15 @@ speak of): the largest velocity error against that reference, in units of
 
     python benchmarks/anderson_ab.py --out benchmarks/results_anderson.json \\
         --state /work/runs/table3_seed0/final_state.npz
+
+``--jammed RUN_DIR ...`` instead continues runs from their ``checkpoint.npz`` (the
+contact springs and warm-start impulses restored) for ``--steps`` steps per
+variant, each leg from the same restored state (stopping at an instability), and
+reports per stick-slip round: the Gauss-Seidel passes, the rounds that ended at
+the cap (``iterations``, doubled by the gap-aware extension), the extensions,
+uncertified projections, Anderson restarts and mixed iterates; and, for the first
+step, the largest velocity change of every pass over ``tolerance * gdot a`` and how
+many passes ran after the change test had passed (the limiter still acting).
 """
 
 from __future__ import annotations
@@ -165,6 +174,99 @@ def run_case(label: str, sim, variants: dict, warmup: int, steps: int, rounds: i
             "summary": summary}
 
 
+class RoundLog:
+    """Counters of every velocity solve (one per stick-slip round) and, when
+    ``trace`` is set, the change of every pass over the tolerance."""
+
+    def __init__(self):
+        import lubdyn.integrators.semi_implicit as si_mod
+        import lubdyn.integrators.velocity_solve as vs
+
+        self.rounds, self.changes, self.trace = [], [], False
+        orig, conv = vs.solve_passes, vs.converged
+
+        def solve(si, *a, **k):
+            acc = si._anderson
+            c0 = (si.iterations_done, si.gap_extensions, si.uncertified,
+                  acc.restarts if acc else 0, acc.mixed if acc else 0)
+            self.changes.append([])
+            out = orig(si, *a, **k)
+            c1 = (si.iterations_done, si.gap_extensions, si.uncertified,
+                  acc.restarts if acc else 0, acc.mixed if acc else 0)
+            keys = ("passes", "extended", "uncertified", "restarts", "mixed")
+            self.rounds.append({k: b - a_ for k, a_, b in zip(keys, c0, c1, strict=True)})
+            r = self.rounds[-1]
+            r["cap"] = r["passes"] >= si.iterations * (2 if r["extended"] else 1)
+            return out
+
+        def converged(si, v, v_prev, w, w_prev, nt=1):
+            if self.trace and si._iter_vscale > 0:
+                r = vs.largest_change(nt, v, v_prev) / si._iter_vscale
+                if w is not None:
+                    r = max(r, vs.largest_change(nt, w, w_prev) / si._iter_wscale)
+                self.changes[-1].append(r / si.iteration_tolerance)
+            return conv(si, v, v_prev, w, w_prev, nt)
+
+        si_mod.solve_passes = vs.solve_passes = solve
+        vs.converged = converged
+
+
+def restored(run: Path):
+    from lubdyn.io import load_checkpoint, restore_simulation, state_from_arrays
+    from lubdyn.scene import build_simulation, load_scene
+    from lubdyn.scene.load import read_toml
+
+    arrays, meta = load_checkpoint(run / "checkpoint.npz")
+    sim = build_simulation(load_scene(read_toml(run / "scene.toml"), base_dir=run),
+                           state=state_from_arrays(arrays))
+    restore_simulation(sim, arrays, meta)
+    return sim
+
+
+def jammed_case(run: Path, variants: dict, steps: int, log: RoundLog) -> dict:
+    from lubdyn.errors import LubdynError
+
+    sim0 = restored(run)
+    out = {"step": int(sim0.state.step), "N": int(sim0.state.n), "variants": {}}
+    for name, var in variants.items():
+        sim = copy.deepcopy(sim0)
+        set_variant(sim, var)
+        per_step, failure, traces, failed_rounds = [], "", [], []
+        c0 = time.process_time()
+        for k in range(steps):
+            log.rounds, log.changes, log.trace = [], [], k == 0
+            try:
+                sim.run(steps=1)
+            except LubdynError as exc:
+                failure = f"step {k}: {str(exc)[:120]}"
+                failed_rounds = [r["passes"] for r in log.rounds]
+                break
+            per_step.append(log.rounds)
+            if k == 0:
+                traces = [[float(c) for c in ch] for ch in log.changes]
+        cpu = time.process_time() - c0
+        rounds = [r for x in per_step for r in x]
+        n = max(len(per_step), 1)
+        passed = [next((i for i, c in enumerate(ch) if c < 1.0), None) for ch in traces]
+        out["variants"][name] = {
+            "steps_held": len(per_step), "failure": failure,
+            "failed_step_round_passes": failed_rounds,
+            "cpu_ms_per_step": 1e3 * cpu / max(len(per_step) + bool(failure), 1),
+            "rounds_per_step": len(rounds) / n,
+            "passes_per_step": sum(r["passes"] for r in rounds) / n,
+            "rounds_at_cap": sum(r["cap"] for r in rounds), "rounds": len(rounds),
+            **{k: sum(r[k] for r in rounds) for k in ("extended", "uncertified",
+                                                       "restarts", "mixed")},
+            "first_step": {"final_change_over_tol": [ch[-1] for ch in traces],
+                           "first_pass_passing": passed,
+                           "passes_after_passing": [len(ch) - p if p is not None else 0
+                                                    for ch, p in zip(traces, passed,
+                                                                     strict=True)],
+                           "passes": [len(ch) for ch in traces]}}
+        print(f"[{run.name}] {name}: {json.dumps(out['variants'][name])}", flush=True)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results_anderson.json"))
@@ -175,12 +277,22 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--warmup", type=int, default=400)
     ap.add_argument("--probes", type=int, default=4)
+    ap.add_argument("--jammed", nargs="+", type=Path, default=None,
+                    help="run folders to continue from their checkpoint.npz")
     args = ap.parse_args(argv)
 
     variants = {"plain": {"kind": "plain"}}
     for m in args.memory:
         variants[f"anderson_m{m}"] = {"kind": "anderson", "memory": m}
     result = {"variants": variants, "load_before": os.getloadavg(), "cases": {}}
+    if args.jammed:
+        log = RoundLog()
+        for run in args.jammed:
+            result["cases"][run.name] = jammed_case(run, variants, args.steps, log)
+            Path(args.out).write_text(json.dumps(result, indent=1))
+        result["load_after"] = os.getloadavg()
+        Path(args.out).write_text(json.dumps(result, indent=1))
+        return 0
     for c in args.cases:
         if c == "f052":
             sim = frictional_sim("friction_phi0.52_L8", 5e-3)
