@@ -207,8 +207,15 @@ class RoundLog:
                 self.changes[-1].append(r / si.iteration_tolerance)
             return conv(si, v, v_prev, w, w_prev, nt)
 
+        self._undo = (si_mod, vs, orig, conv)
         si_mod.solve_passes = vs.solve_passes = solve
         vs.converged = converged
+
+    def close(self) -> None:
+        """Put the solver's functions back."""
+        si_mod, vs, orig, conv = self._undo
+        si_mod.solve_passes = vs.solve_passes = orig
+        vs.converged = conv
 
 
 def restored(run: Path):
@@ -223,10 +230,10 @@ def restored(run: Path):
     return sim
 
 
-def jammed_case(run: Path, variants: dict, steps: int, log: RoundLog) -> dict:
+def jammed_case(label: str, sim0, variants: dict, steps: int, log: RoundLog) -> dict:
+    """Each variant ``steps`` steps from a copy of ``sim0``, counted per round."""
     from lubdyn.errors import LubdynError
 
-    sim0 = restored(run)
     out = {"step": int(sim0.state.step), "N": int(sim0.state.n), "variants": {}}
     for name, var in variants.items():
         sim = copy.deepcopy(sim0)
@@ -263,7 +270,7 @@ def jammed_case(run: Path, variants: dict, steps: int, log: RoundLog) -> dict:
                                                     for ch, p in zip(traces, passed,
                                                                      strict=True)],
                            "passes": [len(ch) for ch in traces]}}
-        print(f"[{run.name}] {name}: {json.dumps(out['variants'][name])}", flush=True)
+        print(f"[{label}] {name}: {json.dumps(out['variants'][name])}", flush=True)
     return out
 
 
@@ -288,8 +295,10 @@ def main(argv=None) -> int:
     if args.jammed:
         log = RoundLog()
         for run in args.jammed:
-            result["cases"][run.name] = jammed_case(run, variants, args.steps, log)
+            result["cases"][run.name] = jammed_case(run.name, restored(run), variants,
+                                                    args.steps, log)
             Path(args.out).write_text(json.dumps(result, indent=1))
+        log.close()
         result["load_after"] = os.getloadavg()
         Path(args.out).write_text(json.dumps(result, indent=1))
         return 0
