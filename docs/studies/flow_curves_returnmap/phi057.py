@@ -5,6 +5,7 @@ Reads the rate-controlled cases (``phi057_cases.csv``, rows of
 (``docs/studies/stress_flow_returnmap/cases.csv``, branch ``fresh`` only) and writes,
 next to this file:
 
+(and the longer runs of ``phi057_cases_strain2.csv`` if it exists, column ``run``)
 * ``phi057.csv``: the rate-controlled points (gdot*, sigma* = (1 + eta_r) gdot*,
   1 + eta_r, frictional fraction, strain, steady, cpu_s), value = mean over the last
   half of the strain, error = standard error of four block means (one run);
@@ -80,8 +81,10 @@ def stress_curves():
     return {k: sorted(v) for k, v in cv.items()}
 
 
-def rate_points(path):
+def rate_points(path, run: str = "0.5"):
     pts = []
+    if not Path(path).exists():
+        return pts
     with open(path) as fh:
         for r in csv.DictReader(fh):
             if r["status"] != "completed":
@@ -89,13 +92,14 @@ def rate_points(path):
             g = _f(r["gdot_star"])
             e, ee = 1.0 + _f(r["eta_r_last_half"]), _f(r["eta_r_last_half_err"])
             zc, zf = _f(r["z_contact"]), _f(r["z_friction"])
-            pts.append(dict(phi=round(_f(r["phi"]), 3), seed=int(r["seed"]), gdot_star=g,
+            pts.append(dict(phi=round(_f(r["phi"]), 3), seed=int(r["seed"]), run=run,
+                            gdot_star=g,
                             sigma_star=e * g, sigma_star_err=ee * g, one_plus_eta_r=e,
                             one_plus_eta_r_err=ee, frictional=zf / zc if zc > 0 else 0.0,
                             contact_load_max=_f(r["contact_load_max"]),
                             strain=_f(r["strain"]), steady=r["steady"],
                             more_strain=_f(r["more_strain"]), cpu_s=_f(r["cpu_s"])))
-    return sorted(pts, key=lambda p: (p["phi"], p["seed"], p["gdot_star"]))
+    return sorted(pts, key=lambda p: (p["phi"], p["seed"], p["run"], p["gdot_star"]))
 
 
 def compare(p, curve) -> dict:
@@ -104,7 +108,7 @@ def compare(p, curve) -> dict:
     ge = interp([(c[0], c[2] / c[1]) for c in curve], s)          # relative error
     e = interp([(c[0], math.log(c[3])) for c in curve], s)
     ee = interp([(c[0], c[4] / c[3]) for c in curve], s)
-    row = dict(phi=p["phi"], seed=p["seed"], gdot_star=p["gdot_star"], sigma_star=s,
+    row = dict(phi=p["phi"], seed=p["seed"], run=p["run"], gdot_star=p["gdot_star"], sigma_star=s,
                sigma_star_err=p["sigma_star_err"], one_plus_eta_r=p["one_plus_eta_r"],
                one_plus_eta_r_err=p["one_plus_eta_r_err"],
                stress_gdot_star=math.exp(g) if g == g else math.nan,
@@ -137,27 +141,28 @@ def _g(x, n=3) -> str:
 
 
 def main() -> int:
-    pts = rate_points(HERE / "phi057_cases.csv")
+    pts = rate_points(HERE / "phi057_cases.csv") + rate_points(
+        HERE / "phi057_cases_strain2.csv", "2")
     cv = stress_curves()
     cmp_rows = [compare(p, cv[(p["phi"], p["seed"])]) for p in pts
                 if (p["phi"], p["seed"]) in cv]
     _w(HERE / "phi057.csv", pts)
     _w(HERE / "phi057_compare.csv", cmp_rows)
-    md = ["| phi | packing | gdot* | sigma* | 1 + eta_r | frictional | largest load | strain "
-          "| steady | CPU-s |", "|---|---|---|---|---|---|---|---|---|---|"]
+    md = ["| phi | packing | run strain | gdot* | sigma* | 1 + eta_r | frictional | largest load | strain "
+          "| steady | CPU-s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in pts:
-        md.append(f"| {p['phi']} | {p['seed']} | {p['gdot_star']:g} | "
+        md.append(f"| {p['phi']} | {p['seed']} | {p['run']} | {p['gdot_star']:g} | "
                   f"{_g(p['sigma_star'])} ± {_g(p['sigma_star_err'], 2)} | "
                   f"{_g(p['one_plus_eta_r'])} ± {_g(p['one_plus_eta_r_err'], 2)} | "
                   f"{p['frictional']:.2f} | {p['contact_load_max']:.3f} | "
                   f"{p['strain']:.2f} | {'yes' if p['steady'] == 'True' else 'no'} | "
                   f"{p['cpu_s']:.0f} |")
-    md += ["", "| phi | packing | gdot* (rate control) | sigma* (rate control) | "
+    md += ["", "| phi | packing | run strain | gdot* (rate control) | sigma* (rate control) | "
            "stress control at that sigma*: gdot* | its 1 + eta_r | rate / stress 1 + eta_r "
            "| (rate - stress) / error | stress-controlled sigma* where gdot* is the imposed "
-           "one |", "|---|---|---|---|---|---|---|---|---|"]
+           "one |", "|---|---|---|---|---|---|---|---|---|---|"]
     for c in cmp_rows:
-        md.append(f"| {c['phi']} | {c['seed']} | {c['gdot_star']:g} | "
+        md.append(f"| {c['phi']} | {c['seed']} | {c['run']} | {c['gdot_star']:g} | "
                   f"{_g(c['sigma_star'])} ± {_g(c['sigma_star_err'], 2)} | "
                   f"{_g(c['stress_gdot_star'])} ± {_g(c['stress_gdot_star_err'], 2)} | "
                   f"{_g(c['stress_one_plus_eta_r'])} ± {_g(c['stress_one_plus_eta_r_err'], 2)} | "
