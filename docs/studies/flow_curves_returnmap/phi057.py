@@ -129,6 +129,22 @@ def compare(p, curve) -> dict:
     return row
 
 
+def add_slopes(pts) -> None:
+    """``slope``: ``d ln sigma* / d ln gdot*`` to the next rate of the same phi,
+    packing and run length, with the error from the two points' relative errors
+    (empty at the last rate). Above 1 the viscosity grows with the rate; a value
+    below 0 would be a stress that falls while the rate grows."""
+    for p in pts:
+        p["slope"] = p["slope_err"] = math.nan
+    for p, q in zip(pts, pts[1:]):
+        if (p["phi"], p["seed"], p["run"]) != (q["phi"], q["seed"], q["run"]):
+            continue
+        d = math.log(q["gdot_star"] / p["gdot_star"])
+        p["slope"] = math.log(q["sigma_star"] / p["sigma_star"]) / d
+        p["slope_err"] = math.hypot(p["sigma_star_err"] / p["sigma_star"],
+                                    q["sigma_star_err"] / q["sigma_star"]) / d
+
+
 def _w(path, rows):
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -143,20 +159,24 @@ def _g(x, n=3) -> str:
 def main() -> int:
     pts = rate_points(HERE / "phi057_cases.csv") + rate_points(
         HERE / "phi057_cases_strain2.csv", "2")
+    add_slopes(pts)
     cv = stress_curves()
     cmp_rows = [compare(p, cv[(p["phi"], p["seed"])]) for p in pts
                 if (p["phi"], p["seed"]) in cv]
     _w(HERE / "phi057.csv", pts)
     _w(HERE / "phi057_compare.csv", cmp_rows)
     md = ["| phi | packing | run strain | gdot* | sigma* | 1 + eta_r | frictional | largest load | strain "
-          "| steady | CPU-s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+          "| steady | CPU-s | d ln sigma* / d ln gdot* (to next) |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in pts:
         md.append(f"| {p['phi']} | {p['seed']} | {p['run']} | {p['gdot_star']:g} | "
                   f"{_g(p['sigma_star'])} ± {_g(p['sigma_star_err'], 2)} | "
                   f"{_g(p['one_plus_eta_r'])} ± {_g(p['one_plus_eta_r_err'], 2)} | "
                   f"{p['frictional']:.2f} | {p['contact_load_max']:.3f} | "
                   f"{p['strain']:.2f} | {'yes' if p['steady'] == 'True' else 'no'} | "
-                  f"{p['cpu_s']:.0f} |")
+                  f"{p['cpu_s']:.0f} | "
+                  + (f"{p['slope']:+.2f} ± {p['slope_err']:.2f} |" if p["slope"] == p["slope"]
+                     else " |"))
     md += ["", "| phi | packing | run strain | gdot* (rate control) | sigma* (rate control) | "
            "stress control at that sigma*: gdot* | its 1 + eta_r | rate / stress 1 + eta_r "
            "| (rate - stress) / error | stress-controlled sigma* where gdot* is the imposed "

@@ -17,7 +17,10 @@ python -m lubdyn.studies.flow_curve $O --phis 0.57 --seed 2 --rates 0.005 0.01 0
 L="--runs ${R}_strain2 --table ${T%.csv}_strain2.csv --strain 2 --workers 1 --dt 1.25e-3"
 python -m lubdyn.studies.flow_curve $L --phis 0.57 --rates 0.02
 python -m lubdyn.studies.flow_curve $O --phis 0.57 --seed 3 --rates 0.01 0.014 0.02
-python -m lubdyn.studies.flow_curve $L --phis 0.57 --rates 0.014
 python -m lubdyn.studies.flow_curve $O --phis 0.58 --rates 0.015
+# a rate lowered from a thickened state: the final state at gdot* 0.03 continued at 0.01
+# (appends to docs/studies/flow_curves_returnmap/phi057_downjump.csv)
+python docs/studies/flow_curves_returnmap/downjump057.py $R 0.03 0.01 1
+python docs/studies/flow_curves_returnmap/downjump057.py $R 0.03 0.01 2
 # then: cp $T ${T%.csv}_strain2.csv docs/studies/flow_curves_returnmap/ and
 python docs/studies/flow_curves_returnmap/phi057.py
