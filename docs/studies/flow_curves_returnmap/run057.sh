@@ -21,6 +21,5 @@ python -m lubdyn.studies.flow_curve $O --phis 0.58 --rates 0.015
 # a rate lowered from a thickened state: the final state at gdot* 0.03 continued at 0.01
 # (appends to docs/studies/flow_curves_returnmap/phi057_downjump.csv)
 python docs/studies/flow_curves_returnmap/downjump057.py $R 0.03 0.01 1
-python docs/studies/flow_curves_returnmap/downjump057.py $R 0.03 0.01 2
 # then: cp $T ${T%.csv}_strain2.csv docs/studies/flow_curves_returnmap/ and
 python docs/studies/flow_curves_returnmap/phi057.py
