@@ -53,7 +53,7 @@ def test_committed_table_matches_its_source():
     with open(DIR / "phi057.csv") as fh:
         rows = [r for r in csv.DictReader(fh) if r["run"] == "0.5"]
     assert len(rows) == len(pts) > 0
-    for p, r in zip(pts, rows):
+    for p, r in zip(pts, rows, strict=True):
         assert float(r["gdot_star"]) == p["gdot_star"]
         assert float(r["sigma_star"]) == pytest.approx(p["sigma_star"], rel=1e-12)
         # sigma* = (1 + eta_r) gdot* of the same row
