@@ -20,7 +20,15 @@ Levers (``B`` is this checkout unless said otherwise):
 * ``pass_reciprocals``: this checkout's pass against itself with the normal and
   twist updates multiplied by reciprocals computed off the velocity chain (lost);
 * ``bm_one_division``: the Ball-Melrose kernel against a variant with one
-  division per pair for ``a_e`` and ``1/a_e`` (lost).
+  division per pair for ``a_e`` and ``1/a_e`` (lost);
+* ``geometry`` (again, next release): main's filtering loop against this
+  checkout's three loops (gathers, a vectorised distance loop, compaction);
+* ``forces_split``: this checkout's explicit pair forces against
+  :func:`split_pair_forces` (gathers, a branch-free per-pair loop, scatter-add;
+  lost).
+
+Where both legs write an output (``geometry``, ``forces_split``) the script
+checks, before timing, that they write the same bits (``same_output``).
 
     python benchmarks/kernel_levers.py --a /work/main --out benchmarks/results_levers_kernels.json
 """
@@ -96,6 +104,82 @@ def bm_one_division(s, ai, aj, n, eta, reach, r_delta, sq, sh, pu, tw, pump_scal
         tw[k] += pi_eta * a3 * x * lg
 
 
+@nb.njit(nogil=True, error_model="numpy")
+def split_pair_forces(n, pairs, coef, bodies, rotation, store, out):
+    """The explicit pair forces (rotation on, not stored) in three loops (lost):
+    the gathers of the velocities, a branch-free per-pair loop over contiguous
+    arrays writing each pair's force and torques, and the scatter-add in list
+    order. The same operations per pair and the same order of the sums: bit for
+    bit the kernel. ``error_model="numpy"`` drops the zero test of ``/ asum``
+    (radii are positive), which would otherwise stop the vectoriser."""
+    pi, pj, e, r, ai, aj, shift, _gap = pairs
+    sq, sh, pu, tw, f, _kst = coef
+    vel, omg, _inv_m, _inv_i = bodies
+    force, torque, _pair_force = out
+    g = np.empty((12, n))   # dv (3), omega_i (3), omega_j (3), e (3)
+    o = np.empty((9, n))    # force on i (3), torque on i (3), torque on j (3)
+    for k in range(n):
+        i = pi[k]
+        j = pj[k]
+        for c in range(3):
+            g[c, k] = vel[i, c] - vel[j, c]
+            g[3 + c, k] = omg[i, c]
+            g[6 + c, k] = omg[j, c]
+            g[9 + c, k] = e[k, c]
+    for k in range(n):
+        ex = g[9, k]
+        ey = g[10, k]
+        ez = g[11, k]
+        vx = g[0, k] - shift[k]
+        vy = g[1, k]
+        vz = g[2, k]
+        vn = vx * ex + vy * ey + vz * ez
+        ux = vx - vn * ex
+        uy = vy - vn * ey
+        uz = vz - vn * ez
+        asum = ai[k] + aj[k]
+        li = r[k] * ai[k] / asum
+        lj = r[k] * aj[k] / asum
+        sx = li * g[3, k] + lj * g[6, k]
+        sy = li * g[4, k] + lj * g[7, k]
+        sz = li * g[5, k] + lj * g[8, k]
+        ux += ey * sz - ez * sy
+        uy += ez * sx - ex * sz
+        uz += ex * sy - ey * sx
+        fn = f[k] - sq[k] * vn
+        fx = fn * ex - sh[k] * ux
+        fy = fn * ey - sh[k] * uy
+        fz = fn * ez - sh[k] * uz
+        cx = ey * fz - ez * fy
+        cy = ez * fx - ex * fz
+        cz = ex * fy - ey * fx
+        dx = g[3, k] - g[6, k]
+        dy = g[4, k] - g[7, k]
+        dz = g[5, k] - g[8, k]
+        dn = dx * ex + dy * ey + dz * ez
+        tpx = pu[k] * (dx - dn * ex) + tw[k] * dn * ex
+        tpy = pu[k] * (dy - dn * ey) + tw[k] * dn * ey
+        tpz = pu[k] * (dz - dn * ez) + tw[k] * dn * ez
+        o[0, k] = fx
+        o[1, k] = fy
+        o[2, k] = fz
+        o[3, k] = -li * cx - tpx
+        o[4, k] = -li * cy - tpy
+        o[5, k] = -li * cz - tpz
+        o[6, k] = -lj * cx + tpx
+        o[7, k] = -lj * cy + tpy
+        o[8, k] = -lj * cz + tpz
+    for k in range(n):
+        i = pi[k]
+        j = pj[k]
+        for c in range(3):
+            force[i, c] += o[c, k]
+            force[j, c] -= o[c, k]
+        for c in range(3):
+            torque[i, c] += o[3 + c, k]
+            torque[j, c] += o[6 + c, k]
+
+
 def scene_arrays(warmup: int):
     """The paper scene after ``warmup`` Velocity-Verlet steps, and its arrays."""
     import run_path
@@ -140,7 +224,8 @@ def cases(a_root: Path, d) -> dict:
                "        rt = 1.0 / (1.0 + h * tw[k] * c0)\n"),
               ("dnp = dn / (1.0 + h * tw[k] * c0)", "dnp = dn * rt")])
     a_geo = load_functions(a_src / "kernels" / "geometry.py",
-                           ["minimum_image", "_active_pairs", "active_pairs_kernel"])
+                           ["minimum_image", "_active_pairs", "_active_loop",
+                            "active_pairs_kernel"])
 
     n, pairs, coef = d["n"], d["pairs"], d["coef"]
     s, ai, aj = (np.array(pairs[q][:n]) for q in (7, 4, 5))
@@ -172,8 +257,25 @@ def cases(a_root: Path, d) -> dict:
         return run
 
     def geo(kern):
-        return lambda: kern(d["n_cand"], d["cand"], st.positions, st.radii, d["box"], 3.0, 1.0,
-                            d["work"])
+        out = tuple(np.zeros_like(a) for a in d["work"])  # each leg its own output
+        run = lambda: kern(d["n_cand"], d["cand"], st.positions, st.radii, d["box"], 3.0, 1.0,  # noqa: E731
+                           out)
+        run.result = lambda: tuple(a[:run()] for a in out)
+        return run
+
+    def forces_out(kern):
+        fo = (np.zeros((st.n, 3)), np.zeros((st.n, 3)), np.zeros((1, 3)))
+
+        def run():
+            kern(n, pairs, coef, bodies, True, False, fo)
+
+        def result():
+            fo[0][:] = 0.0
+            fo[1][:] = 0.0
+            run()
+            return fo[:2]
+        run.result = result
+        return run
 
     return {
         "dlvo": (dlvo(a_rep["dlvo_kernel"]), dlvo(rep.dlvo_kernel)),
@@ -184,6 +286,8 @@ def cases(a_root: Path, d) -> dict:
         "pass_reciprocals": (one_pass(pair_pass.pass_pairs_rot),
                              one_pass(b_pass_rec["pass_pairs_rot"])),
         "geometry": (geo(a_geo["active_pairs_kernel"]), geo(geometry.active_pairs_kernel)),
+        "forces_split": (forces_out(forces.explicit_pair_forces),
+                         forces_out(split_pair_forces)),
         "bm_one_division": (bm(lub.ball_melrose_kernel), bm(bm_one_division)),
     }
 
@@ -201,9 +305,14 @@ def main(argv=None) -> int:
     legs = cases(Path(args.a), d)
     if args.only:
         legs = {k: v for k, v in legs.items() if k in args.only}
-    for fa, fb in legs.values():  # compile
+    same = {}
+    for name, (fa, fb) in legs.items():  # compile (and check the outputs where known)
         fa()
         fb()
+        if hasattr(fa, "result"):
+            ra, rb = fa.result(), fb.result()
+            same[name] = all(np.array_equal(x, y) for x, y in zip(ra, rb, strict=True))
+            print(f"{name}: same output bit for bit: {same[name]}", flush=True)
     load0 = os.getloadavg()
     times = {name: {"A": [], "B": []} for name in legs}
     for rnd in range(args.rounds):
@@ -227,6 +336,8 @@ def main(argv=None) -> int:
             "ratio_B_over_A_per_round": r.tolist(),
             "ratio_median": float(np.median(r)),
             "ratio_quartiles": [float(np.quantile(r, 0.25)), float(np.quantile(r, 0.75))]}
+        if name in same:
+            out["levers"][name]["same_output"] = same[name]
         x = out["levers"][name]
         print(f"{name:18s} A {x['A_median']:.4f}  B {x['B_median']:.4f} ms  B/A median "
               f"{x['ratio_median']:.3f} (quartiles {x['ratio_quartiles'][0]:.3f}-"

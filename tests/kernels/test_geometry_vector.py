@@ -1,0 +1,115 @@
+"""The active-pair kernels in three loops (gathers, vectorised distances, compaction).
+
+:func:`lubdyn.kernels.geometry.active_pairs_kernel` computes the distances of all
+candidates in a branch-free loop and keeps the active ones in a second loop. Per
+candidate it performs the operations of the single filtering loop it replaced,
+in the same order, so it must reproduce, bit for bit, a NumPy reference that
+spells those operations out (the minimum image by conditional shifts, ``r2`` as
+``(dx dx + dy dy) + dz dz``, ``e = d (1 / r)``, ``s = (r - a_i) - a_j``), walls and
+Lees-Edwards alike, forwards and in the tail form; and its distance loop must
+be vectorised (packed square roots) on a machine with AVX.
+"""
+
+import llvmlite.binding as llvm
+import numba
+import numpy as np
+import pytest
+
+from lubdyn.kernels import geometry
+
+
+def _reference(ci, cj, pos, radii, box, reach, max_gap):
+    """The active pairs as ``PairArrays`` fields in candidate order (NumPy, the
+    kernel's operations in its order)."""
+    lx, ly, lz, periodic_z, le_offset, le_dv = box
+    dx = pos[ci, 0] - pos[cj, 0]
+    dy = pos[ci, 1] - pos[cj, 1]
+    dz0 = pos[ci, 2] - pos[cj, 2]
+    dz = dz0.copy()
+    if periodic_z:
+        kz = np.floor(dz / lz + 0.5)
+        dz = dz - kz * lz
+        dx = dx - kz * le_offset
+        dx = dx - lx * np.floor(dx / lx + 0.5)
+    else:
+        dx = np.where(dx > 0.5 * lx, dx - lx, np.where(dx < -0.5 * lx, dx + lx, dx))
+    dy = np.where(dy > 0.5 * ly, dy - ly, np.where(dy < -0.5 * ly, dy + ly, dy))
+    r2 = dx * dx + dy * dy + dz * dz
+    ai, aj = radii[ci], radii[cj]
+    rc = 0.5 * reach * (ai + aj)
+    r = np.sqrt(r2)
+    s = r - ai - aj
+    keep = ~((r2 >= rc * rc) | (s * (ai + aj) > max_gap * 2.0 * ai * aj))
+    inv = 1.0 / r
+    e = np.stack([dx * inv, dy * inv, dz * inv], axis=1)
+    shift = np.floor(dz0 / lz + 0.5) * le_dv if periodic_z else np.zeros(len(ci))
+    return tuple(a[keep] for a in (ci, cj, e, r, ai, aj, shift, s))
+
+
+def _scene(seed, n=80, size=5.0):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0, size, (n, 3))
+    radii = rng.uniform(0.3, 0.7, n)
+    ci, cj = (a.astype(np.int64) for a in np.triu_indices(n, 1))
+    return pos, radii, ci, cj
+
+
+def _empty(cap):
+    return (np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros((cap, 3)),
+            *(np.zeros(cap) for _ in range(5)))
+
+
+@pytest.mark.parametrize("periodic_z", [False, True])
+@pytest.mark.parametrize("max_gap", [np.inf, 0.3])
+def test_active_pairs_are_the_reference_bit_for_bit(periodic_z, max_gap):
+    pos, radii, ci, cj = _scene(7)
+    box = (5.0, 5.0, 5.0, periodic_z, 1.3 if periodic_z else 0.0, 0.45 if periodic_z else 0.0)
+    ref = _reference(ci, cj, pos, radii, box, 3.0, max_gap)
+    nc = len(ci)
+    # both tests drop candidates: some beyond the reach, some (finite max_gap) by the gap
+    assert 0 < len(ref[0]) < nc
+    if periodic_z:
+        assert np.count_nonzero(ref[6]) > 0  # pairs across the Lees-Edwards boundary
+    out = _empty(nc)
+    n = geometry.active_pairs_kernel(nc, (ci, cj), pos, radii, box, 3.0, max_gap, out)
+    assert n == len(ref[0])
+    for a, b in zip(out, ref, strict=True):
+        np.testing.assert_array_equal(a[:n], b)
+    # the tail form: the same list, ending at the given slot
+    end = nc + 3
+    tail = _empty(end)
+    m = geometry.active_pairs_tail_kernel(nc, (ci, cj), pos, radii, box, 3.0, max_gap, end, tail)
+    assert m == n
+    for a, b in zip(tail, ref, strict=True):
+        np.testing.assert_array_equal(a[end - n:end], b)
+
+
+def test_a_prefix_of_the_candidates_and_none():
+    pos, radii, ci, cj = _scene(8)
+    box = (5.0, 5.0, 5.0, False, 0.0, 0.0)
+    out = _empty(len(ci))
+    assert geometry.active_pairs_kernel(0, (ci, cj), pos, radii, box, 3.0, np.inf, out) == 0
+    k = 500  # only the first k candidates are read (the arrays may be longer)
+    ref = _reference(ci[:k], cj[:k], pos, radii, box, 3.0, np.inf)
+    n = geometry.active_pairs_kernel(k, (ci, cj), pos, radii, box, 3.0, np.inf, out)
+    assert n == len(ref[0]) > 0
+    for a, b in zip(out, ref, strict=True):
+        np.testing.assert_array_equal(a[:n], b)
+
+
+def _has_avx() -> bool:
+    feats = llvm.get_host_cpu_features()
+    return bool(feats.get("avx", False))
+
+
+@pytest.mark.skipif(not _has_avx(), reason="the host has no AVX")
+def test_the_distance_loop_is_vectorised():
+    """A fresh compilation (the cached kernel has no assembly to inspect) of the
+    kernel holds packed square roots: a branch or a division in the distance loop
+    would leave only scalar ones (``vsqrtsd``)."""
+    kern = numba.njit(geometry.active_pairs_kernel.py_func)
+    pos, radii, ci, cj = _scene(9, n=12)
+    kern(len(ci), (ci, cj), pos, radii, (5.0, 5.0, 5.0, False, 0.0, 0.0), 3.0, np.inf,
+         _empty(len(ci)))
+    asm = "\n".join(kern.inspect_asm().values())
+    assert "vsqrtpd" in asm
