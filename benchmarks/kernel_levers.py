@@ -21,13 +21,15 @@ Levers (``B`` is this checkout unless said otherwise):
   twist updates multiplied by reciprocals computed off the velocity chain (lost);
 * ``bm_one_division``: the Ball-Melrose kernel against a variant with one
   division per pair for ``a_e`` and ``1/a_e`` (lost);
-* ``geometry`` (again, next release): main's filtering loop against this
-  checkout's three loops (gathers, a vectorised distance loop, compaction);
+* ``geometry_split``, ``geometry_split_alloc``: this checkout's active-pair
+  kernel against the same in three loops (gathers, a vectorised distance loop,
+  compaction) with the caller's scratch arrays, or allocating them per call
+  (``benchmarks/vector_levers.py``; lost);
 * ``forces_split``: this checkout's explicit pair forces against
-  :func:`split_pair_forces` (gathers, a branch-free per-pair loop, scatter-add;
-  lost).
+  ``vector_levers.split_pair_forces`` (gathers, a branch-free per-pair loop,
+  scatter-add; lost).
 
-Where both legs write an output (``geometry``, ``forces_split``) the script
+Where both legs write an output (``geometry*``, ``forces_split``) the script
 checks, before timing, that they write the same bits (``same_output``).
 
     python benchmarks/kernel_levers.py --a /work/main --out benchmarks/results_levers_kernels.json
@@ -104,82 +106,6 @@ def bm_one_division(s, ai, aj, n, eta, reach, r_delta, sq, sh, pu, tw, pump_scal
         tw[k] += pi_eta * a3 * x * lg
 
 
-@nb.njit(nogil=True, error_model="numpy")
-def split_pair_forces(n, pairs, coef, bodies, rotation, store, out):
-    """The explicit pair forces (rotation on, not stored) in three loops (lost):
-    the gathers of the velocities, a branch-free per-pair loop over contiguous
-    arrays writing each pair's force and torques, and the scatter-add in list
-    order. The same operations per pair and the same order of the sums: bit for
-    bit the kernel. ``error_model="numpy"`` drops the zero test of ``/ asum``
-    (radii are positive), which would otherwise stop the vectoriser."""
-    pi, pj, e, r, ai, aj, shift, _gap = pairs
-    sq, sh, pu, tw, f, _kst = coef
-    vel, omg, _inv_m, _inv_i = bodies
-    force, torque, _pair_force = out
-    g = np.empty((12, n))   # dv (3), omega_i (3), omega_j (3), e (3)
-    o = np.empty((9, n))    # force on i (3), torque on i (3), torque on j (3)
-    for k in range(n):
-        i = pi[k]
-        j = pj[k]
-        for c in range(3):
-            g[c, k] = vel[i, c] - vel[j, c]
-            g[3 + c, k] = omg[i, c]
-            g[6 + c, k] = omg[j, c]
-            g[9 + c, k] = e[k, c]
-    for k in range(n):
-        ex = g[9, k]
-        ey = g[10, k]
-        ez = g[11, k]
-        vx = g[0, k] - shift[k]
-        vy = g[1, k]
-        vz = g[2, k]
-        vn = vx * ex + vy * ey + vz * ez
-        ux = vx - vn * ex
-        uy = vy - vn * ey
-        uz = vz - vn * ez
-        asum = ai[k] + aj[k]
-        li = r[k] * ai[k] / asum
-        lj = r[k] * aj[k] / asum
-        sx = li * g[3, k] + lj * g[6, k]
-        sy = li * g[4, k] + lj * g[7, k]
-        sz = li * g[5, k] + lj * g[8, k]
-        ux += ey * sz - ez * sy
-        uy += ez * sx - ex * sz
-        uz += ex * sy - ey * sx
-        fn = f[k] - sq[k] * vn
-        fx = fn * ex - sh[k] * ux
-        fy = fn * ey - sh[k] * uy
-        fz = fn * ez - sh[k] * uz
-        cx = ey * fz - ez * fy
-        cy = ez * fx - ex * fz
-        cz = ex * fy - ey * fx
-        dx = g[3, k] - g[6, k]
-        dy = g[4, k] - g[7, k]
-        dz = g[5, k] - g[8, k]
-        dn = dx * ex + dy * ey + dz * ez
-        tpx = pu[k] * (dx - dn * ex) + tw[k] * dn * ex
-        tpy = pu[k] * (dy - dn * ey) + tw[k] * dn * ey
-        tpz = pu[k] * (dz - dn * ez) + tw[k] * dn * ez
-        o[0, k] = fx
-        o[1, k] = fy
-        o[2, k] = fz
-        o[3, k] = -li * cx - tpx
-        o[4, k] = -li * cy - tpy
-        o[5, k] = -li * cz - tpz
-        o[6, k] = -lj * cx + tpx
-        o[7, k] = -lj * cy + tpy
-        o[8, k] = -lj * cz + tpz
-    for k in range(n):
-        i = pi[k]
-        j = pj[k]
-        for c in range(3):
-            force[i, c] += o[c, k]
-            force[j, c] -= o[c, k]
-        for c in range(3):
-            torque[i, c] += o[3 + c, k]
-            torque[j, c] += o[6 + c, k]
-
-
 def scene_arrays(warmup: int):
     """The paper scene after ``warmup`` Velocity-Verlet steps, and its arrays."""
     import run_path
@@ -204,6 +130,8 @@ def scene_arrays(warmup: int):
 
 def cases(a_root: Path, d) -> dict:
     """lever -> (A callable, B callable)."""
+    import vector_levers as vec
+
     import lubdyn.interactions.lubrication as lub
     import lubdyn.interactions.repulsion as rep
     from lubdyn.kernels import forces, geometry, pair_pass
@@ -263,6 +191,15 @@ def cases(a_root: Path, d) -> dict:
         run.result = lambda: tuple(a[:run()] for a in out)
         return run
 
+    scr = vec.geometry_scratch(d["n_cand"])
+
+    def geo_split():
+        out = tuple(np.zeros_like(a) for a in d["work"])
+        run = lambda: vec.split_active_pairs(d["n_cand"], d["cand"], st.positions, st.radii,  # noqa: E731
+                                             d["box"], 3.0, 1.0, out, scr)
+        run.result = lambda: tuple(a[:run()] for a in out)
+        return run
+
     def forces_out(kern):
         fo = (np.zeros((st.n, 3)), np.zeros((st.n, 3)), np.zeros((1, 3)))
 
@@ -286,8 +223,11 @@ def cases(a_root: Path, d) -> dict:
         "pass_reciprocals": (one_pass(pair_pass.pass_pairs_rot),
                              one_pass(b_pass_rec["pass_pairs_rot"])),
         "geometry": (geo(a_geo["active_pairs_kernel"]), geo(geometry.active_pairs_kernel)),
+        "geometry_split": (geo(geometry.active_pairs_kernel), geo_split()),
+        "geometry_split_alloc": (geo(geometry.active_pairs_kernel),
+                                 geo(vec.split_active_pairs_alloc)),
         "forces_split": (forces_out(forces.explicit_pair_forces),
-                         forces_out(split_pair_forces)),
+                         forces_out(vec.split_pair_forces)),
         "bm_one_division": (bm(lub.ball_melrose_kernel), bm(bm_one_division)),
     }
 

@@ -51,110 +51,63 @@ def minimum_image(dx, dy, dz, lx, ly, lz, periodic_z, le_offset):
 
 
 @nb.njit(cache=True, inline="always")
-def _gather(n_cand, cand, pos, radii, g):
-    """Candidate ``k``'s raw separation ``pos[i] - pos[j]`` and radii into the
-    per-candidate arrays ``g = (dx, dy, dz, ai, aj)`` (a scalar loop: see
-    :func:`_active_pairs`)."""
-    cand_i, cand_j = cand
-    gx, gy, gz, ga, gb = g
-    for k in range(n_cand):
-        i = cand_i[k]
-        j = cand_j[k]
-        gx[k] = pos[i, 0] - pos[j, 0]
-        gy[k] = pos[i, 1] - pos[j, 1]
-        gz[k] = pos[i, 2] - pos[j, 2]
-        ga[k] = radii[i]
-        gb[k] = radii[j]
+def _active_pairs(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, end,
+                  backwards):
+    """:func:`_active_loop` compiled once for walls and once for a box periodic in
+    z (``box.periodic_z`` folded into the loop; the same operations either way)."""
+    lx, ly, lz, periodic_z, le_offset, le_dv = box
+    if periodic_z:
+        return _active_loop(n_cand, cand, pos, radii, (lx, ly, lz, True, le_offset, le_dv),
+                            reach_factor, max_gap_factor, out, end, backwards)
+    return _active_loop(n_cand, cand, pos, radii, (lx, ly, lz, False, le_offset, le_dv),
+                        reach_factor, max_gap_factor, out, end, backwards)
 
 
 @nb.njit(cache=True, inline="always")
-def _distances(n_cand, box, periodic_z, limits, g, res):
-    """The branch-free loop over the candidates: minimum image (``g``'s ``dx, dy,
-    dz`` overwritten) and, in ``res = (r, s, drop, shift)``: ``r`` [length], gap
-    ``s`` [length], ``drop`` (1: beyond the reach or the gap limit of ``limits =
-    (reach_factor, max_gap_factor)``) and, periodic in z, the Lees-Edwards
-    ``shift`` [length/time]. Contiguous arrays only, no division (Python's error
-    model would add a zero test, an exit from the loop), the minimum image's
-    conditions become selects: LLVM vectorises it (four candidates per AVX2
-    instruction)."""
-    lx, ly, lz, _periodic_z, le_offset, le_dv = box
-    reach_factor, max_gap_factor = limits
-    gx, gy, gz, ga, gb = g
-    r_o, s_o, drop, shift = res
-    for k in range(n_cand):
-        dz0 = gz[k]
-        dx, dy, dz = minimum_image(gx[k], gy[k], dz0, lx, ly, lz, periodic_z, le_offset)
-        r2 = dx * dx + dy * dy + dz * dz
-        ai = ga[k]
-        aj = gb[k]
-        rc = 0.5 * reach_factor * (ai + aj)
-        r = np.sqrt(r2)
-        s = r - ai - aj
-        drop[k] = (r2 >= rc * rc) | (s * (ai + aj) > max_gap_factor * 2.0 * ai * aj)
-        gx[k] = dx
-        gy[k] = dy
-        gz[k] = dz
-        r_o[k] = r
-        s_o[k] = s
-        if periodic_z:
-            shift[k] = np.floor(dz0 / lz + 0.5) * le_dv
-
-
-@nb.njit(cache=True, inline="always")
-def _active_pairs(n_cand, cand, pos, radii, box, limits, out, end, backwards, periodic_z):
-    """The loops that compute a pair's geometry: test the first ``n_cand``
+def _active_loop(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, end,
+                 backwards):
+    """The one loop that computes a pair's geometry: test the first ``n_cand``
     candidates (``cand``: a ``Candidates`` record) and write the active ones to
     ``out`` (a ``PairArrays`` record) in candidate order, from slot 0 on, or, with
     ``backwards``, visiting the candidates last to first so that they end at slot
-    ``end``; returns their count. ``limits`` is ``(reach_factor, max_gap_factor)``
-    (see :func:`active_pairs_kernel`), ``periodic_z`` is ``box.periodic_z`` as a
-    constant: the kernels call this function once per case of ``periodic_z`` and
-    ``backwards`` with both as constants, so that their branches fold (through
-    one more inlined function they were not, and the kernel was about 10 %
-    slower).
+    ``end``; returns their count.
 
-    Three loops over per-candidate scratch arrays (allocated here): the gathers
-    of the positions and radii (:func:`_gather`), the distances and tests
-    (:func:`_distances`, vectorised), and the compaction, which divides by ``r``
-    for the active pairs only. Per candidate these are the operations of a
-    single filtering loop, in the same order, so the results are the same bit
-    for bit. The gathers have their own loop because numba passes array
-    pointers that may alias: LLVM cannot bound the gathered addresses
-    (``pos[i]``) for its run-time overlap test, so it vectorises no loop that
-    both gathers and stores.
-
-    The records are unpacked once, before the loops: taking an array out of a
+    The records are unpacked once, before the loop: taking an array out of a
     record inside the loop (a helper called per candidate) made it four times
     slower."""
-    g = (np.empty(n_cand), np.empty(n_cand), np.empty(n_cand), np.empty(n_cand),
-         np.empty(n_cand))
-    r_o = np.empty(n_cand)
-    s_o = np.empty(n_cand)
-    drop = np.empty(n_cand, np.uint8)
-    shift = np.empty(n_cand if periodic_z else 0)
-    _gather(n_cand, cand, pos, radii, g)
-    _distances(n_cand, box, periodic_z, limits, g, (r_o, s_o, drop, shift))
     cand_i, cand_j = cand
-    gx, gy, gz, ga, gb = g
+    lx, ly, lz, periodic_z, le_offset, le_dv = box
     out_i, out_j, out_e, out_r, out_ai, out_aj, out_shift, out_s = out
     n = 0
     for q in range(n_cand):
         k = n_cand - 1 - q if backwards else q
-        if drop[k]:
+        i = cand_i[k]
+        j = cand_j[k]
+        dz0 = pos[i, 2] - pos[j, 2]
+        dx, dy, dz = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                                   dz0, lx, ly, lz, periodic_z, le_offset)
+        r2 = dx * dx + dy * dy + dz * dz
+        ai = radii[i]
+        aj = radii[j]
+        rc = 0.5 * reach_factor * (ai + aj)
+        if r2 >= rc * rc:
+            continue
+        r = np.sqrt(r2)
+        s = r - ai - aj
+        if s * (ai + aj) > max_gap_factor * 2.0 * ai * aj:
             continue
         w = end - 1 - n if backwards else n
-        out_i[w] = cand_i[k]
-        out_j[w] = cand_j[k]
-        r = r_o[k]
+        out_i[w] = i
+        out_j[w] = j
         out_r[w] = r
         inv = 1.0 / r
-        out_e[w, 0] = gx[k] * inv
-        out_e[w, 1] = gy[k] * inv
-        out_e[w, 2] = gz[k] * inv
-        out_s[w] = s_o[k]
-        out_ai[w] = ga[k]
-        out_aj[w] = gb[k]
-        out_shift[w] = shift[k] if periodic_z else 0.0
+        out_e[w, 0] = dx * inv
+        out_e[w, 1] = dy * inv
+        out_e[w, 2] = dz * inv
+        out_s[w] = s
+        out_ai[w] = ai
+        out_aj[w] = aj
+        out_shift[w] = np.floor(dz0 / lz + 0.5) * le_dv if periodic_z else 0.0
         n += 1
     return n
 
@@ -169,11 +122,8 @@ def active_pairs_kernel(n_cand, cand, pos, radii, box, reach_factor, max_gap_fac
 
     ``out.shift`` receives the x-velocity of j's image relative to j (Lees-Edwards:
     ``k_z le_dv`` for a pair across the z boundary, else 0)."""
-    if box[3]:  # the loops compiled once for walls, once for periodic z
-        return _active_pairs(n_cand, cand, pos, radii, box, (reach_factor, max_gap_factor),
-                             out, 0, False, True)
-    return _active_pairs(n_cand, cand, pos, radii, box, (reach_factor, max_gap_factor),
-                         out, 0, False, False)
+    return _active_pairs(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, 0,
+                         False)
 
 
 @nb.njit(cache=True)
@@ -182,11 +132,8 @@ def active_pairs_tail_kernel(n_cand, cand, pos, radii, box, reach_factor, max_ga
     """As :func:`active_pairs_kernel`, but the active pairs end at output slot
     ``end`` (they fill ``[end - count, end)``, still in candidate order); return
     the count. The candidates are visited last to first."""
-    if box[3]:
-        return _active_pairs(n_cand, cand, pos, radii, box, (reach_factor, max_gap_factor),
-                             out, end, True, True)
-    return _active_pairs(n_cand, cand, pos, radii, box, (reach_factor, max_gap_factor),
-                         out, end, True, False)
+    return _active_pairs(n_cand, cand, pos, radii, box, reach_factor, max_gap_factor, out, end,
+                         True)
 
 
 @nb.njit(cache=True)

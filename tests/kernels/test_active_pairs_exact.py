@@ -1,17 +1,14 @@
-"""The active-pair kernels in three loops (gathers, vectorised distances, compaction).
+"""The active-pair kernels against a NumPy reference, bit for bit.
 
-:func:`lubdyn.kernels.geometry.active_pairs_kernel` computes the distances of all
-candidates in a branch-free loop and keeps the active ones in a second loop. Per
-candidate it performs the operations of the single filtering loop it replaced,
-in the same order, so it must reproduce, bit for bit, a NumPy reference that
-spells those operations out (the minimum image by conditional shifts, ``r2`` as
-``(dx dx + dy dy) + dz dz``, ``e = d (1 / r)``, ``s = (r - a_i) - a_j``), walls and
-Lees-Edwards alike, forwards and in the tail form; and its distance loop must
-be vectorised (packed square roots) on a machine with AVX.
+:func:`lubdyn.kernels.geometry.active_pairs_kernel` and its tail form must give
+exactly what a NumPy reference gives that spells out the kernel's operations in
+its order (the minimum image by conditional shifts, ``r2`` as ``(dx dx + dy dy)
++ dz dz``, ``e = d (1 / r)``, ``s = (r - a_i) - a_j``), walls and Lees-Edwards
+alike, with candidates dropped by the reach and by the gap limit. Any rewrite
+of the loop that claims to be bit for bit (the split loops of
+``benchmarks/vector_levers.py`` were one) is held to this.
 """
 
-import llvmlite.binding as llvm
-import numba
 import numpy as np
 import pytest
 
@@ -96,20 +93,3 @@ def test_a_prefix_of_the_candidates_and_none():
     for a, b in zip(out, ref, strict=True):
         np.testing.assert_array_equal(a[:n], b)
 
-
-def _has_avx() -> bool:
-    feats = llvm.get_host_cpu_features()
-    return bool(feats.get("avx", False))
-
-
-@pytest.mark.skipif(not _has_avx(), reason="the host has no AVX")
-def test_the_distance_loop_is_vectorised():
-    """A fresh compilation (the cached kernel has no assembly to inspect) of the
-    kernel holds packed square roots: a branch or a division in the distance loop
-    would leave only scalar ones (``vsqrtsd``)."""
-    kern = numba.njit(geometry.active_pairs_kernel.py_func)
-    pos, radii, ci, cj = _scene(9, n=12)
-    kern(len(ci), (ci, cj), pos, radii, (5.0, 5.0, 5.0, False, 0.0, 0.0), 3.0, np.inf,
-         _empty(len(ci)))
-    asm = "\n".join(kern.inspect_asm().values())
-    assert "vsqrtpd" in asm
