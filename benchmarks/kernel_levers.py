@@ -20,7 +20,17 @@ Levers (``B`` is this checkout unless said otherwise):
 * ``pass_reciprocals``: this checkout's pass against itself with the normal and
   twist updates multiplied by reciprocals computed off the velocity chain (lost);
 * ``bm_one_division``: the Ball-Melrose kernel against a variant with one
-  division per pair for ``a_e`` and ``1/a_e`` (lost).
+  division per pair for ``a_e`` and ``1/a_e`` (lost);
+* ``geometry_split``, ``geometry_split_alloc``: this checkout's active-pair
+  kernel against the same in three loops (gathers, a vectorised distance loop,
+  compaction) with the caller's scratch arrays, or allocating them per call
+  (``benchmarks/vector_levers.py``; lost);
+* ``forces_split``: this checkout's explicit pair forces against
+  ``vector_levers.split_pair_forces`` (gathers, a branch-free per-pair loop,
+  scatter-add; lost).
+
+Where both legs write an output (``geometry*``, ``forces_split``) the script
+checks, before timing, that they write the same bits (``same_output``).
 
     python benchmarks/kernel_levers.py --a /work/main --out benchmarks/results_levers_kernels.json
 """
@@ -120,6 +130,8 @@ def scene_arrays(warmup: int):
 
 def cases(a_root: Path, d) -> dict:
     """lever -> (A callable, B callable)."""
+    import vector_levers as vec
+
     import lubdyn.interactions.lubrication as lub
     import lubdyn.interactions.repulsion as rep
     from lubdyn.kernels import forces, geometry, pair_pass
@@ -140,7 +152,8 @@ def cases(a_root: Path, d) -> dict:
                "        rt = 1.0 / (1.0 + h * tw[k] * c0)\n"),
               ("dnp = dn / (1.0 + h * tw[k] * c0)", "dnp = dn * rt")])
     a_geo = load_functions(a_src / "kernels" / "geometry.py",
-                           ["minimum_image", "_active_pairs", "active_pairs_kernel"])
+                           ["minimum_image", "_active_pairs", "_active_loop",
+                            "active_pairs_kernel"])
 
     n, pairs, coef = d["n"], d["pairs"], d["coef"]
     s, ai, aj = (np.array(pairs[q][:n]) for q in (7, 4, 5))
@@ -172,8 +185,34 @@ def cases(a_root: Path, d) -> dict:
         return run
 
     def geo(kern):
-        return lambda: kern(d["n_cand"], d["cand"], st.positions, st.radii, d["box"], 3.0, 1.0,
-                            d["work"])
+        out = tuple(np.zeros_like(a) for a in d["work"])  # each leg its own output
+        run = lambda: kern(d["n_cand"], d["cand"], st.positions, st.radii, d["box"], 3.0, 1.0,  # noqa: E731
+                           out)
+        run.result = lambda: tuple(a[:run()] for a in out)
+        return run
+
+    scr = vec.geometry_scratch(d["n_cand"])
+
+    def geo_split():
+        out = tuple(np.zeros_like(a) for a in d["work"])
+        run = lambda: vec.split_active_pairs(d["n_cand"], d["cand"], st.positions, st.radii,  # noqa: E731
+                                             d["box"], 3.0, 1.0, out, scr)
+        run.result = lambda: tuple(a[:run()] for a in out)
+        return run
+
+    def forces_out(kern):
+        fo = (np.zeros((st.n, 3)), np.zeros((st.n, 3)), np.zeros((1, 3)))
+
+        def run():
+            kern(n, pairs, coef, bodies, True, False, fo)
+
+        def result():
+            fo[0][:] = 0.0
+            fo[1][:] = 0.0
+            run()
+            return fo[:2]
+        run.result = result
+        return run
 
     return {
         "dlvo": (dlvo(a_rep["dlvo_kernel"]), dlvo(rep.dlvo_kernel)),
@@ -184,6 +223,11 @@ def cases(a_root: Path, d) -> dict:
         "pass_reciprocals": (one_pass(pair_pass.pass_pairs_rot),
                              one_pass(b_pass_rec["pass_pairs_rot"])),
         "geometry": (geo(a_geo["active_pairs_kernel"]), geo(geometry.active_pairs_kernel)),
+        "geometry_split": (geo(geometry.active_pairs_kernel), geo_split()),
+        "geometry_split_alloc": (geo(geometry.active_pairs_kernel),
+                                 geo(vec.split_active_pairs_alloc)),
+        "forces_split": (forces_out(forces.explicit_pair_forces),
+                         forces_out(vec.split_pair_forces)),
         "bm_one_division": (bm(lub.ball_melrose_kernel), bm(bm_one_division)),
     }
 
@@ -201,9 +245,14 @@ def main(argv=None) -> int:
     legs = cases(Path(args.a), d)
     if args.only:
         legs = {k: v for k, v in legs.items() if k in args.only}
-    for fa, fb in legs.values():  # compile
+    same = {}
+    for name, (fa, fb) in legs.items():  # compile (and check the outputs where known)
         fa()
         fb()
+        if hasattr(fa, "result"):
+            ra, rb = fa.result(), fb.result()
+            same[name] = all(np.array_equal(x, y) for x, y in zip(ra, rb, strict=True))
+            print(f"{name}: same output bit for bit: {same[name]}", flush=True)
     load0 = os.getloadavg()
     times = {name: {"A": [], "B": []} for name in legs}
     for rnd in range(args.rounds):
@@ -227,6 +276,8 @@ def main(argv=None) -> int:
             "ratio_B_over_A_per_round": r.tolist(),
             "ratio_median": float(np.median(r)),
             "ratio_quartiles": [float(np.quantile(r, 0.25)), float(np.quantile(r, 0.75))]}
+        if name in same:
+            out["levers"][name]["same_output"] = same[name]
         x = out["levers"][name]
         print(f"{name:18s} A {x['A_median']:.4f}  B {x['B_median']:.4f} ms  B/A median "
               f"{x['ratio_median']:.3f} (quartiles {x['ratio_quartiles'][0]:.3f}-"
