@@ -30,8 +30,9 @@ from .io import (
     truncate_trajectory,
 )
 from .io.checkpoint import CheckpointFallbackWarning
+from .io.sim_checkpoint import SolverSettingsWarning
 from .io.summary import SUMMARY_COLUMNS
-from .run_support import _now, _scene_key
+from .run_support import _legacy_key_match, _now, _scene_key, _solver_free_key
 from .scene import Scene, build_simulation
 
 #: every file a run may leave in its folder
@@ -109,6 +110,7 @@ class _Run:
         wall, cpu = self.times()
         return {"target_step": int(self.target),
                 "scene_key": _scene_key(self.scene.resolved),
+                "solver_free_key": _solver_free_key(self.scene.resolved),
                 "scene_file": str(self.scene.source) if self.scene.source else None,
                 "wall_time_s": wall, "cpu_time_s": cpu, "steps_run": self.steps_run()}
 
@@ -148,6 +150,35 @@ class _Run:
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         return arrays, meta
 
+    def _same_scene(self, meta: dict) -> bool:
+        """Whether the checkpoint was written by this scene, up to the solver settings
+        a scene may leave automatic: those are compared afterwards as the integrator
+        resolved them (:mod:`lubdyn.integrators.solver_settings`). A checkpoint of an
+        earlier version has only its scene key: it matches if its scene is this one,
+        or this one without some of the solver settings it names."""
+        resolved = self.scene.resolved
+        if "solver_free_key" in meta:
+            return meta["solver_free_key"] == _solver_free_key(resolved)
+        return _legacy_key_match(meta.get("scene_key"), resolved) is not None
+
+    def _restore(self, ck: Path, sim, arrays: dict, meta: dict) -> None:
+        """:func:`restore_simulation`; the warning of a checkpoint without solver
+        settings goes to stderr, a solver setting that differs names the checkpoint."""
+        from .integrators.solver_settings import SolverMismatchError
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SolverSettingsWarning)
+            try:
+                restore_simulation(sim, arrays, meta)
+            except SolverMismatchError as exc:
+                raise SolverMismatchError(exc.name, exc.scene_value, exc.stored,
+                                          where=str(ck)) from None
+        for w in caught:
+            if issubclass(w.category, SolverSettingsWarning):
+                print(f"lubdyn: warning: {ck}: {w.message}", file=sys.stderr)
+            else:  # pragma: no cover - pass other warnings on
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
     def restore(self) -> None:
         """Load checkpoint.npz into a fresh simulation and cut the files back."""
         ck = self.path("checkpoint.npz")
@@ -156,7 +187,7 @@ class _Run:
                               "to start from the beginning (with --force if the folder "
                               "holds other outputs of a run).")
         arrays, meta = self._load_checkpoint(ck)
-        if meta.get("scene_key") != _scene_key(self.scene.resolved):
+        if not self._same_scene(meta):
             raise LubdynError(f"cannot resume from {ck}: it was written by a different scene "
                               "(the box, particles, interactions, integrator or observables "
                               "differ). Use a new --out directory or run without --resume; "
@@ -167,7 +198,7 @@ class _Run:
         sim = build_simulation(self.scene, state=state)
         if list(meta["sample_columns"]) != list(sim.buffer.columns):
             raise LubdynError(f"cannot resume from {ck}: its sample columns differ.")
-        restore_simulation(sim, arrays, meta)
+        self._restore(ck, sim, arrays, meta)
         self.wall_before = float(meta.get("wall_time_s", 0.0))
         self.cpu_before = float(meta.get("cpu_time_s", 0.0))
         self.steps_before = int(meta.get("steps_run", 0))

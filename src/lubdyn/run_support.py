@@ -36,6 +36,42 @@ def _scene_key(resolved: dict) -> str:
     return scene_key(resolved)
 
 
+def _without(resolved: dict, names) -> dict:
+    """``resolved`` without the ``[integrator]`` entries ``names``."""
+    integ = resolved.get("integrator")
+    if not isinstance(integ, dict) or not any(k in integ for k in names):
+        return resolved
+    return {**resolved, "integrator": {k: v for k, v in integ.items() if k not in names}}
+
+
+def _solver_free_key(resolved: dict) -> str:
+    """The scene key without the solver settings a scene may leave automatic
+    (:data:`lubdyn.integrators.solver_settings.AUTOMATIC`): a checkpoint stores it
+    beside its scene key, and resume compares it; the solver settings themselves are
+    compared as the integrator resolved them (the checkpoint records those)."""
+    from .integrators.solver_settings import AUTOMATIC
+
+    return _scene_key(_without(resolved, AUTOMATIC))
+
+
+def _legacy_key_match(stored: str, resolved: dict) -> tuple[str, ...] | None:
+    """For a checkpoint without a solver-free key (written by an earlier version):
+    the solver settings the scene names but the checkpoint's scene left automatic
+    (possibly none), if the checkpoint's scene key is that of ``resolved`` without
+    some of them; None if no such subset gives the stored key."""
+    from itertools import combinations
+
+    from .integrators.solver_settings import AUTOMATIC
+
+    integ = resolved.get("integrator")
+    named = [k for k in AUTOMATIC if isinstance(integ, dict) and k in integ]
+    for r in range(len(named) + 1):
+        for drop in combinations(named, r):
+            if _scene_key(_without(resolved, drop)) == stored:
+                return drop
+    return None
+
+
 def _last(sim, column: str) -> float:
     buf = sim.buffer
     idx = buf._index.get(column)

@@ -29,11 +29,11 @@ import numpy as np
 
 from ..kernels.forces import max_stiffness, max_stiffness_parallel, max_wall_stiffness
 from ..units import Param
-from .anderson import Anderson
 from .base import Integrator, StepInfo
 from .contact_step import contact_kicks, solve_slip
 from .motion import advance_le_offset, advance_positions, le_params
 from .pass_control import CONTROLS, FixedControl, MonitoredControl, PassControl
+from .solver_settings import adopt, apply, choose_acceleration, resolved
 from .velocity_solve import converged, solve_lagged, solve_passes
 from .warm_start import warm_start_for
 
@@ -163,6 +163,14 @@ class SemiImplicit(Integrator):
                  gap_aware: bool = True, warm_start: bool = True,
                  acceleration: str | None = None, anderson_memory: int | None = None):
         super().__init__(dt)
+        #: the automatic settings named explicitly; those taken from a checkpoint
+        #: (``lubdyn.integrators.solver_settings``)
+        self._explicit = frozenset(k for k, v in (
+            ("acceleration", acceleration), ("anderson_memory", anderson_memory),
+            ("iterations", iterations), ("iteration_tolerance", iteration_tolerance))
+            if v is not None)
+        self._adopted: dict = {}
+        self._contacts = self._wall_control = False  # known at setup
         for name, value in (("tolerance", tolerance), ("picard_tolerance", picard_tolerance),
                             ("iteration_tolerance", iteration_tolerance),
                             ("velocity_scale", velocity_scale)):
@@ -229,24 +237,7 @@ class SemiImplicit(Integrator):
                                 else self.DEFAULT_ANDERSON_MEMORY)
         self.acceleration = "none"
         self._anderson = None
-        self._choose_acceleration(contacts=False, wall_control=False)
-
-    def _choose_acceleration(self, contacts: bool, wall_control: bool) -> None:
-        """What the iteration runs: Anderson mixing only when iterating (more than one
-        iteration), not with stress-controlled walls (their velocities are unknowns
-        outside the mixed state); the automatic choice is Anderson with contact laws
-        (with friction it needs 1.5-2.3x fewer passes) and plain iteration otherwise
-        (docs/performance.md, "Anderson acceleration")."""
-        want = self._acceleration
-        if want is None:
-            want = "anderson" if contacts else "none"
-        if want == "anderson" and self.iterations > 1 and not wall_control:
-            self.acceleration = "anderson"
-            if self._anderson is None or self._anderson.memory != self.anderson_memory:
-                self._anderson = Anderson(self.anderson_memory)
-        else:
-            self.acceleration = "none"
-            self._anderson = None
+        choose_acceleration(self)
 
     def setup(self, model, state) -> None:
         """Set the absolute floor of the pass-control norms: ``1e-6`` of a velocity
@@ -272,9 +263,9 @@ class SemiImplicit(Integrator):
                                                                       1e-300)
         if self._warm is not None:
             self._warm.clear()  # a new simulation starts from zero impulses
-        self._choose_acceleration(
-            contacts=bool(getattr(model, "kick_laws", ())),
-            wall_control=getattr(model.boundary, "wall_control", None) is not None)
+        self._contacts = bool(getattr(model, "kick_laws", ()))
+        self._wall_control = getattr(model.boundary, "wall_control", None) is not None
+        apply(self)  # the automatic acceleration, or a checkpoint's settings
 
     def remedy(self) -> str:
         if self.iterations > 1:
@@ -296,13 +287,23 @@ class SemiImplicit(Integrator):
                 "warm_start": self.warm_start, "acceleration": self.acceleration,
                 "anderson_memory": self.anderson_memory}
 
+    def solver_settings(self) -> dict:
+        """The resolved solver settings (:func:`~lubdyn.integrators.solver_settings.
+        resolved`): acceleration, Anderson memory, iteration cap and tolerance, pass
+        control, warm start."""
+        return resolved(self)
+
     def state_dict(self) -> dict:
-        d = {"control": self.control.state_dict()}
+        d = {"control": self.control.state_dict(), "solver": resolved(self)}
         if self._warm is not None:
             d["warm"] = self._warm.state_dict()
         return d
 
     def load_state_dict(self, d: dict) -> None:
+        """Restore a checkpoint's state; the run continues with the checkpoint's
+        resolved solver settings (``d["solver"]``; none stored: the plain iteration
+        of earlier versions), see :func:`~lubdyn.integrators.solver_settings.adopt`."""
+        adopt(self, d.get("solver"))
         self.control.load_state_dict(d.get("control", {}))
         if self._warm is not None:
             self._warm.load_state_dict(d.get("warm", {}))

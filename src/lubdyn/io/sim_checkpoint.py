@@ -6,7 +6,9 @@ holding
 * the state (positions [length], velocities [length/time], angular velocities
   [1/time], radii, step, time, Lees-Edwards offset [length]);
 * the integrator's and every observable's ``state_dict()`` (nested dicts are
-  flattened: arrays become archive members, everything else JSON metadata);
+  flattened: arrays become archive members, everything else JSON metadata); the
+  semi-implicit integrator's holds its resolved solver settings (``solver``: the
+  acceleration, iteration cap, ... it chose), with which a resumed run continues;
 * the sample buffer (all sample rows so far);
 * the positions at which the neighbour list was last built (the list fixes the
   order of the pairwise passes, so a continued run must start from the same list).
@@ -20,7 +22,9 @@ nothing and computes no physics.
 
 from __future__ import annotations
 
+import json
 import os
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -31,11 +35,17 @@ from ..errors import OutputError
 from ..legacy_names import COLUMNS as _RENAMED
 from .checkpoint import save_checkpoint, save_state_arrays
 
-__all__ = ["CHECKPOINT_FORMAT", "CheckpointWriter", "restore_simulation",
-           "simulation_checkpoint"]
+__all__ = ["CHECKPOINT_FORMAT", "CheckpointWriter", "SolverSettingsWarning",
+           "restore_simulation", "simulation_checkpoint"]
 
 #: version of the layout below (``meta["format"]``)
 CHECKPOINT_FORMAT = 1
+
+
+class SolverSettingsWarning(UserWarning):
+    """A checkpoint records no solver settings (written by an earlier version): the
+    run continues with the plain iteration where its scene leaves the acceleration
+    automatic (:mod:`lubdyn.integrators.solver_settings`)."""
 
 
 def _flatten(d: dict, prefix: str, arrays: dict, meta: dict) -> None:
@@ -161,10 +171,19 @@ def restore_simulation(sim, arrays: dict, meta: dict) -> None:
     ``sim``, a simulation built from the same scene and the checkpoint's state
     (``state_from_arrays(arrays)``).
 
+    ``sim`` is set up first and then continues with the checkpoint's resolved solver
+    settings (:mod:`lubdyn.integrators.solver_settings`). A checkpoint that records
+    none (an earlier version's) continues with the plain iteration where the scene
+    leaves the acceleration automatic, and with what the scene names; where that
+    differs from this version's automatic choice (Anderson with contact laws), a
+    :class:`SolverSettingsWarning` says so and how to choose.
+
     Raises
     ------
     ValueError
         The checkpoint's sample columns differ from the simulation's.
+    lubdyn.integrators.solver_settings.SolverMismatchError
+        The scene names a solver setting that differs from the checkpoint's.
 
     Examples
     --------
@@ -181,8 +200,13 @@ def restore_simulation(sim, arrays: dict, meta: dict) -> None:
     # a checkpoint written before the "sweep" -> "pass" rename names n_sweep, ...
     if [_RENAMED.get(c, c) for c in meta["sample_columns"]] != list(sim.buffer.columns):
         raise ValueError("the checkpoint's sample columns differ from the simulation's")
-    sim.setup()
-    sim.integrator.load_state_dict(_unflatten("integrator", arrays, meta))
+    sim.setup()  # first: the loaded settings override setup's automatic choices
+    integ = _unflatten("integrator", arrays, meta)
+    legacy = hasattr(sim.integrator, "solver_settings") and "solver" not in integ
+    chosen = sim.integrator.solver_settings() if legacy else None  # the automatic ones
+    sim.integrator.load_state_dict(integ)
+    if legacy and sim.integrator.solver_settings() != chosen:
+        _warn_legacy(sim.integrator.solver_settings(), chosen)
     sim.model.load_state_dict(_unflatten("model", arrays, meta))
     ctl = _stress_control(sim)
     if ctl is not None:
@@ -192,6 +216,22 @@ def restore_simulation(sim, arrays: dict, meta: dict) -> None:
     sim.buffer.load_state_dict({"data": arrays["samples"], "columns": sim.buffer.columns})
     _restore_neighbour_list(sim, arrays, meta)
     sim.passes_spent = int(meta.get("passes_spent", meta.get("sweeps_spent", 0)))
+
+
+def _warn_legacy(now: dict, chosen: dict) -> None:
+    """The :class:`SolverSettingsWarning` of a checkpoint without solver settings that
+    continues with another solver than this version's automatic choice."""
+    changed = ", ".join(f"{k} = {json.dumps(v)}" for k, v in now.items() if chosen[k] != v)
+    auto = ", ".join(f"{k} = {json.dumps(v)}" for k, v in chosen.items() if now[k] != v)
+    kept = ", ".join(f"{k} = {json.dumps(v)}" for k, v in now.items()
+                     if chosen[k] == v and k != "control")
+    warnings.warn(SolverSettingsWarning(
+        "the checkpoint records no solver settings (written by an earlier version of "
+        f"lubdyn); the run continues with {changed}, the plain iteration that was the "
+        f"default before Anderson acceleration (this version would choose {auto}), and "
+        f"with {kept} as resolved now. A run started by a version with Anderson as its "
+        f"default but before the settings were recorded used {auto}: name it in "
+        "[integrator] and the run resumes with it."), stacklevel=3)
 
 
 class CheckpointWriter:
