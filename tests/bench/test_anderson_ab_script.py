@@ -1,7 +1,6 @@
 """benchmarks/anderson_ab.py --jammed: its per-round counters add up to the solver's."""
 
 import copy
-import importlib.util
 from pathlib import Path
 
 import pytest
@@ -9,6 +8,7 @@ import pytest
 import lubdyn.integrators.velocity_solve as vs
 from lubdyn.scene import build_simulation, load_scene
 from lubdyn.scene.load import read_toml
+from script_loader import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "benchmarks" / "anderson_ab.py"
@@ -16,10 +16,7 @@ SCRIPT = ROOT / "benchmarks" / "anderson_ab.py"
 
 @pytest.fixture(scope="module")
 def ab():
-    spec = importlib.util.spec_from_file_location("lubdyn_bench_anderson_ab", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(SCRIPT, "lubdyn_bench_anderson_ab")
 
 
 def friction_sim():

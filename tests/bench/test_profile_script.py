@@ -1,6 +1,5 @@
 """benchmarks/profile.py: its wrappers find the phases of today's integrators."""
 
-import importlib.util
 import time
 from pathlib import Path
 
@@ -8,16 +7,14 @@ import pytest
 
 from lubdyn.scene import build_simulation, load_scene
 from lubdyn.testing import example_scene
+from script_loader import load_script
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "profile.py"
 
 
 @pytest.fixture(scope="module")
 def prof():
-    spec = importlib.util.spec_from_file_location("lubdyn_bench_profile", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(SCRIPT, "lubdyn_bench_profile")
 
 
 @pytest.mark.parametrize("integrator", [

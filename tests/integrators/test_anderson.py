@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lubdyn import Box, Simulation, State
+from lubdyn import Simulation
 from lubdyn.integrators.anderson import Anderson, AndersonReference
 from lubdyn.integrators.semi_implicit import SemiImplicit
 from lubdyn.interactions import BallMelroseLubrication, DLVORepulsion
@@ -28,6 +28,7 @@ from lubdyn.testing import (
     example_scene,
     integrator_factory,
 )
+from test_integrators import _cluster
 
 
 def _affine_map(rng, n):
@@ -133,22 +134,10 @@ def test_a_stiff_frictional_box_needs_fewer_passes():
     assert passes["anderson"] < 0.8 * passes["none"]
 
 
-def _cluster(seed, n, spread=3.5, L=40.0):
-    rng = np.random.default_rng(seed)
-    pos = []
-    while len(pos) < n:
-        p = L / 2 + rng.uniform(-spread, spread, 3)
-        if all(np.linalg.norm(p - q) > 2.02 for q in pos):
-            pos.append(p)
-    box = Box((L, L, L), periodic_z=True)
-    return State.from_arrays(np.array(pos), 1.0, box, velocities=rng.normal(0, 0.5, (n, 3)),
-                             omegas=rng.normal(0, 0.5, (n, 3)))
-
-
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**31), n=st.integers(2, 16), memory=st.integers(1, 6))
 def test_linear_and_angular_momentum_are_exact(seed, n, memory):
-    st_ = _cluster(seed, n)
+    st_ = _cluster(seed, n, spread=3.5, min_distance=2.02)  # packed closer
     p0, L0 = st_.linear_momentum(), st_.angular_momentum()
     integ = SemiImplicit(1e-2, acceleration="anderson", anderson_memory=memory,
                          iteration_tolerance=1e-8)

@@ -21,6 +21,7 @@ import tomllib
 from lubdyn.integrators import SemiImplicit, SemiImplicitPaper
 from lubdyn.integrators.sweep_control import FixedControl, MonitoredControl, PublishedControl
 from lubdyn.scene import build_simulation, load_scene
+from script_loader import load_script
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -74,13 +75,8 @@ def test_scene_with_only_type_and_dt_resolves_to_the_fast_stable_mode():
 
 def _warm_start_study():
     """docs/studies/warm_start_replicas/analyse.py (its decision rule) as a module."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[2] / "docs/studies/warm_start_replicas/analyse.py"
-    spec = importlib.util.spec_from_file_location("warm_start_replicas_analyse", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("docs/studies/warm_start_replicas/analyse.py",
+                       "warm_start_replicas_analyse")
 
 
 def test_the_first_replica_rule_decided_neither_start():

@@ -23,12 +23,16 @@ ETA = 8.46
 M = 4 / 3 * math.pi
 
 
-def _cluster(seed, n, spread=6.0, L=40.0):
+def _cluster(seed, n, spread=6.0, L=40.0, min_distance=2.05):
+    """``n`` unit spheres at random in a cube of half-width ``spread`` [a] at the
+    centre of a periodic box of edge ``L`` [a], centres at least ``min_distance``
+    apart, random velocities and spins (standard deviation 0.5). Shared with
+    test_anderson.py."""
     rng = np.random.default_rng(seed)
     pos = []
     while len(pos) < n:
         p = L / 2 + rng.uniform(-spread, spread, 3)
-        if all(np.linalg.norm(p - q) > 2.05 for q in pos):
+        if all(np.linalg.norm(p - q) > min_distance for q in pos):
             pos.append(p)
     box = Box((L, L, L), periodic_z=True)
     st_ = State.from_arrays(np.array(pos), 1.0, box, velocities=rng.normal(0, 0.5, (n, 3)),

@@ -6,20 +6,18 @@ renderer turns a small fake results file into the expected table.
 """
 
 import csv
-import importlib.util
 from pathlib import Path
 
 import pytest
+
+from script_loader import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs" / "near_field"
 
 
 def _make_tables():
-    spec = importlib.util.spec_from_file_location("nf_make_tables", DOCS / "make_tables.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(DOCS / "make_tables.py", "nf_make_tables")
 
 
 @pytest.fixture(scope="module")

@@ -3,20 +3,18 @@ against the stress-controlled curves): the log-log reading of a curve and the sl
 checked by hand-computed cases, and the committed phi057.csv against its source table."""
 
 import csv
-import importlib.util
 import math
 from pathlib import Path
 
 import pytest
 
+from script_loader import load_script
+
 DIR = Path(__file__).resolve().parents[2] / "docs" / "studies" / "flow_curves_returnmap"
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("phi057", DIR / "phi057.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(DIR / "phi057.py", "phi057")
 
 
 def test_crossings_find_every_branch_of_an_s_curve():

@@ -3,7 +3,6 @@ analyse.py) on tiny fake run folders: the table's columns, the law and friction 
 from the scene, the window means against the known means of the series, the ratio
 and gap against the reference and experiment, and the step test's paired z-scores."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -11,10 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "docs" / "studies" / "phi45_physics" / "analyse.py"
-_spec = importlib.util.spec_from_file_location("phi45_physics_analyse", SCRIPT)
-analyse = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(analyse)
+from script_loader import load_script
+
+analyse = load_script("docs/studies/phi45_physics/analyse.py", "phi45_physics_analyse")
 
 
 def _fake_run(root: Path, name: str, interactions: list, eta_r: float, n: int,

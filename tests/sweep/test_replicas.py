@@ -11,6 +11,7 @@ from scipy import stats
 from lubdyn.cli import main
 from lubdyn.errors import LubdynError
 from lubdyn.sweep.replicas import chi2_consistency, replica_spec, run_replicas
+from script_loader import REPO, load_script
 
 
 def tiny_le(strain: float = 40.0, box: float = 8.0, phi: float = 0.3) -> dict:
@@ -136,14 +137,7 @@ def test_replicas_command(tmp_path, capsys):
 
 
 def _doc_script(rel: str):
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[2] / rel
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod, path.parent
+    return load_script(rel), (REPO / rel).parent
 
 
 def test_two_replica_sets_compare_by_combined_standard_error():
