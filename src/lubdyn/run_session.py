@@ -155,8 +155,12 @@ class _Run:
         a scene may leave automatic: those are compared afterwards as the integrator
         resolved them (:mod:`lubdyn.integrators.solver_settings`). A checkpoint of an
         earlier version has only its scene key: it matches if its scene is this one,
-        or this one without some of the solver settings it names."""
+        or this one without some of the solver settings it names. The scene key itself
+        always matches (a tool that seeds a checkpoint for another scene, like the
+        stress-flow study's chains, writes that scene's key)."""
         resolved = self.scene.resolved
+        if meta.get("scene_key") == _scene_key(resolved):
+            return True
         if "solver_free_key" in meta:
             return meta["solver_free_key"] == _solver_free_key(resolved)
         return _legacy_key_match(meta.get("scene_key"), resolved) is not None
