@@ -32,7 +32,7 @@ from .io import (
 from .io.checkpoint import CheckpointFallbackWarning
 from .io.sim_checkpoint import SolverSettingsWarning
 from .io.summary import SUMMARY_COLUMNS
-from .run_support import _legacy_key_match, _now, _scene_key, _solver_free_key
+from .run_support import _checkpoint_matches, _now, _scene_key, _solver_free_key
 from .scene import Scene, build_simulation
 
 #: every file a run may leave in its folder
@@ -150,39 +150,6 @@ class _Run:
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         return arrays, meta
 
-    def _same_scene(self, meta: dict) -> bool:
-        """Whether the checkpoint was written by this scene, up to the solver settings
-        a scene may leave automatic: those are compared afterwards as the integrator
-        resolved them (:mod:`lubdyn.integrators.solver_settings`). A checkpoint of an
-        earlier version has only its scene key: it matches if its scene is this one,
-        or this one without some of the solver settings it names. The scene key itself
-        always matches (a tool that seeds a checkpoint for another scene, like the
-        stress-flow study's chains, writes that scene's key)."""
-        resolved = self.scene.resolved
-        if meta.get("scene_key") == _scene_key(resolved):
-            return True
-        if "solver_free_key" in meta:
-            return meta["solver_free_key"] == _solver_free_key(resolved)
-        return _legacy_key_match(meta.get("scene_key"), resolved) is not None
-
-    def _restore(self, ck: Path, sim, arrays: dict, meta: dict) -> None:
-        """:func:`restore_simulation`; the warning of a checkpoint without solver
-        settings goes to stderr, a solver setting that differs names the checkpoint."""
-        from .integrators.solver_settings import SolverMismatchError
-
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", SolverSettingsWarning)
-            try:
-                restore_simulation(sim, arrays, meta)
-            except SolverMismatchError as exc:
-                raise SolverMismatchError(exc.name, exc.scene_value, exc.stored,
-                                          where=str(ck)) from None
-        for w in caught:
-            if issubclass(w.category, SolverSettingsWarning):
-                print(f"lubdyn: warning: {ck}: {w.message}", file=sys.stderr)
-            else:  # pragma: no cover - pass other warnings on
-                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-
     def restore(self) -> None:
         """Load checkpoint.npz into a fresh simulation and cut the files back."""
         ck = self.path("checkpoint.npz")
@@ -191,7 +158,7 @@ class _Run:
                               "to start from the beginning (with --force if the folder "
                               "holds other outputs of a run).")
         arrays, meta = self._load_checkpoint(ck)
-        if not self._same_scene(meta):
+        if not _checkpoint_matches(meta, self.scene.resolved):
             raise LubdynError(f"cannot resume from {ck}: it was written by a different scene "
                               "(the box, particles, interactions, integrator or observables "
                               "differ). Use a new --out directory or run without --resume; "
@@ -202,7 +169,7 @@ class _Run:
         sim = build_simulation(self.scene, state=state)
         if list(meta["sample_columns"]) != list(sim.buffer.columns):
             raise LubdynError(f"cannot resume from {ck}: its sample columns differ.")
-        self._restore(ck, sim, arrays, meta)
+        _restore(ck, sim, arrays, meta)
         self.wall_before = float(meta.get("wall_time_s", 0.0))
         self.cpu_before = float(meta.get("cpu_time_s", 0.0))
         self.steps_before = int(meta.get("steps_run", 0))
@@ -274,6 +241,25 @@ class _Run:
     def finish_files(self) -> None:
         """Parquet copy, velocity profile table and plots (:func:`finish_files`)."""
         finish_files(self)
+
+
+def _restore(ck: Path, sim, arrays: dict, meta: dict) -> None:
+    """:func:`restore_simulation`; the warning of a checkpoint without solver settings
+    goes to stderr, a solver setting that differs names the checkpoint."""
+    from .integrators.solver_settings import SolverMismatchError
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SolverSettingsWarning)
+        try:
+            restore_simulation(sim, arrays, meta)
+        except SolverMismatchError as exc:
+            raise SolverMismatchError(exc.name, exc.scene_value, exc.stored,
+                                      where=str(ck)) from None
+    for w in caught:
+        if issubclass(w.category, SolverSettingsWarning):
+            print(f"lubdyn: warning: {ck}: {w.message}", file=sys.stderr)
+        else:  # pragma: no cover - pass other warnings on
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def finish_files(run: _Run) -> None:

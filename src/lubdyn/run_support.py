@@ -72,6 +72,21 @@ def _legacy_key_match(stored: str, resolved: dict) -> tuple[str, ...] | None:
     return None
 
 
+def _checkpoint_matches(meta: dict, resolved: dict) -> bool:
+    """Whether a checkpoint (its ``meta``) was written by the scene ``resolved``, up to
+    the solver settings a scene may leave automatic: those are compared afterwards as
+    the integrator resolved them (:mod:`lubdyn.integrators.solver_settings`). The
+    scene key itself always matches (a tool that seeds a checkpoint for another
+    scene, like the stress-flow study's chains, writes that scene's key); else the
+    solver-free key decides; a checkpoint of an earlier version has only its scene
+    key, which matches this scene without some of the solver settings it names."""
+    if meta.get("scene_key") == _scene_key(resolved):
+        return True
+    if "solver_free_key" in meta:
+        return meta["solver_free_key"] == _solver_free_key(resolved)
+    return _legacy_key_match(meta.get("scene_key"), resolved) is not None
+
+
 def _last(sim, column: str) -> float:
     buf = sim.buffer
     idx = buf._index.get(column)

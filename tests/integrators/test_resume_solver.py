@@ -252,22 +252,21 @@ def test_old_checkpoint_without_contacts_resumes_silently(tmp_path, recwarn):
     assert not [w for w in recwarn if issubclass(w.category, SolverSettingsWarning)]
 
 
-def test_which_checkpoint_keys_match_the_scene(tmp_path):
+def test_which_checkpoint_keys_match_the_scene():
     """The solver-free key decides for a checkpoint of this version, the scene key
     itself always matches (a seeded checkpoint, as the stress-flow study's chains
     write, carries the new scene's key beside the solver-free key of the run it
     came from), and a checkpoint of an earlier version matches this scene without
     the solver settings it names."""
-    from lubdyn.run_session import _Run
-    from lubdyn.run_support import _solver_free_key
+    from lubdyn.run_support import _checkpoint_matches, _solver_free_key
 
     named = load_scene(small_frictional(acceleration="none"))
-    run = _Run(named, tmp_path, None, False)
-    full, free = scene_key(named.resolved), _solver_free_key(named.resolved)
+    r = named.resolved
+    full, free = scene_key(r), _solver_free_key(r)
     auto_key = scene_key(load_scene(small_frictional()).resolved)
     other = scene_key(load_scene(small_frictional(dt=1e-3)).resolved)
-    assert run._same_scene({"scene_key": full, "solver_free_key": "0" * 16})
-    assert run._same_scene({"scene_key": auto_key, "solver_free_key": free})
-    assert not run._same_scene({"scene_key": auto_key, "solver_free_key": "0" * 16})
-    assert run._same_scene({"scene_key": auto_key})            # an earlier version's
-    assert not run._same_scene({"scene_key": other})
+    assert _checkpoint_matches({"scene_key": full, "solver_free_key": "0" * 16}, r)
+    assert _checkpoint_matches({"scene_key": auto_key, "solver_free_key": free}, r)
+    assert not _checkpoint_matches({"scene_key": auto_key, "solver_free_key": "0" * 16}, r)
+    assert _checkpoint_matches({"scene_key": auto_key}, r)  # an earlier version's
+    assert not _checkpoint_matches({"scene_key": other}, r)
