@@ -30,8 +30,9 @@ from .io import (
     truncate_trajectory,
 )
 from .io.checkpoint import CheckpointFallbackWarning
+from .io.sim_checkpoint import SolverSettingsWarning
 from .io.summary import SUMMARY_COLUMNS
-from .run_support import _now, _scene_key
+from .run_support import _checkpoint_matches, _now, _scene_key, _solver_free_key
 from .scene import Scene, build_simulation
 
 #: every file a run may leave in its folder
@@ -109,6 +110,7 @@ class _Run:
         wall, cpu = self.times()
         return {"target_step": int(self.target),
                 "scene_key": _scene_key(self.scene.resolved),
+                "solver_free_key": _solver_free_key(self.scene.resolved),
                 "scene_file": str(self.scene.source) if self.scene.source else None,
                 "wall_time_s": wall, "cpu_time_s": cpu, "steps_run": self.steps_run()}
 
@@ -156,7 +158,7 @@ class _Run:
                               "to start from the beginning (with --force if the folder "
                               "holds other outputs of a run).")
         arrays, meta = self._load_checkpoint(ck)
-        if meta.get("scene_key") != _scene_key(self.scene.resolved):
+        if not _checkpoint_matches(meta, self.scene.resolved):
             raise LubdynError(f"cannot resume from {ck}: it was written by a different scene "
                               "(the box, particles, interactions, integrator or observables "
                               "differ). Use a new --out directory or run without --resume; "
@@ -167,7 +169,7 @@ class _Run:
         sim = build_simulation(self.scene, state=state)
         if list(meta["sample_columns"]) != list(sim.buffer.columns):
             raise LubdynError(f"cannot resume from {ck}: its sample columns differ.")
-        restore_simulation(sim, arrays, meta)
+        _restore(ck, sim, arrays, meta)
         self.wall_before = float(meta.get("wall_time_s", 0.0))
         self.cpu_before = float(meta.get("cpu_time_s", 0.0))
         self.steps_before = int(meta.get("steps_run", 0))
@@ -239,6 +241,25 @@ class _Run:
     def finish_files(self) -> None:
         """Parquet copy, velocity profile table and plots (:func:`finish_files`)."""
         finish_files(self)
+
+
+def _restore(ck: Path, sim, arrays: dict, meta: dict) -> None:
+    """:func:`restore_simulation`; the warning of a checkpoint without solver settings
+    goes to stderr, a solver setting that differs names the checkpoint."""
+    from .integrators.solver_settings import SolverMismatchError
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SolverSettingsWarning)
+        try:
+            restore_simulation(sim, arrays, meta)
+        except SolverMismatchError as exc:
+            raise SolverMismatchError(exc.name, exc.scene_value, exc.stored,
+                                      where=str(ck)) from None
+    for w in caught:
+        if issubclass(w.category, SolverSettingsWarning):
+            print(f"lubdyn: warning: {ck}: {w.message}", file=sys.stderr)
+        else:  # pragma: no cover - pass other warnings on
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def finish_files(run: _Run) -> None:
