@@ -55,3 +55,13 @@ def test_committed_stiff_table_matches_its_sources():
     # both stiffnesses in every packing
     assert {(float(r["kn"]), r["seed"]) for r in rows} >= {
         (kn, s) for kn in (1e6, 1e7) for s in ("1", "2", "3")}
+
+
+def test_a_run_in_two_tables_counts_once():
+    m = _module()
+    rows = [dict(key="k1", sigma_star="2"), dict(key="k2", sigma_star="3"),
+            dict(key="k1", sigma_star="2")]
+    assert [r["key"] for r in m.unique(rows)] == ["k1", "k2"]
+    pts = m.phi057_points()
+    keys = [(p["kn"], p["seed"], p["branch"], p["sigma_star"]) for p in pts]
+    assert len(keys) == len(set(keys))

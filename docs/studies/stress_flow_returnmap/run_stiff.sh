@@ -24,8 +24,6 @@ T6=${T6:-runs/stress_flow_returnmap/cases_phi060.csv}
 $S --runs ${R}_phi060 --table $T6 $O --strain 0.5 --phis 0.60 --stresses 0.3 --eref 120
 $S --runs ${R}_phi060 --table $T6 $O --strain 0.3 --phis 0.60 --stresses 5 --eref 1500
 $S --runs ${R}_phi060 --table $T6 $O --strain 0.3 --phis 0.60 --stresses 1 --eref 300
-# then: cp $T $T6 ${T%.csv}_dt.csv docs/studies/stress_flow_returnmap/ (as cases_kn1e7_p23.csv,
-# cases_phi060.csv, cases_kn1e7_dt.csv) and python docs/studies/stress_flow_returnmap/stiff_tables.py
 # packing 1 at kn 1e7 at the other two stresses of the check (1, 2, 3 are in cases_kn1e7.csv)
 $S --runs ${R}_p1 --table ${T%_p23.csv}_p1.csv $O --strain 0.5 --phis 0.57 --seed 1 --stresses 1.5 5 \
     --eref 110 500
@@ -39,3 +37,16 @@ $S --runs $R --table $T $O --strain 0.5 --phis 0.57 --seed 3 --stresses 10 --ere
 $S --runs ${R}_phi060 --table $T6 $O --strain 0.3 --phis 0.60 --stresses 5 --eref 1500 \
     --continue-strain 0.3
 $S --runs ${R}_phi060 --table $T6 $O --strain 0.3 --phis 0.60 --stresses 10 --eref 3000
+# later windows of the falls at kn 1e7: continued at the same stress for strain 0.5 more (branch cont)
+$S --runs $R --table $T $O --strain 0.5 --phis 0.57 --seed 2 --stresses 3 5 --eref 270 450 \
+    --continue-strain 0.5
+$S --runs $R --table $T $O --strain 0.5 --phis 0.57 --seed 3 --stresses 3 10 --eref 330 1000 \
+    --continue-strain 0.5
+# and packing 1's fall (1.5 -> 2) continued; its sigma* 2 run is that of cases_kn1e7.csv (run.sh),
+# its folder copied into ${R}_p1 first (its row then appears in both tables; stiff.py keeps one)
+# cp -r RUN_DIR_OF_run.sh_kn1e7/phi0.570_S2_L10.7_s1 ${R}_p1/
+$S --runs ${R}_p1 --table ${T%_p23.csv}_p1.csv $O --strain 0.5 --phis 0.57 --seed 1 --stresses 1.5 2 \
+    --eref 110 160 --continue-strain 0.5
+# then copy the tables next to this script (${T%_p23.csv}_p1.csv as cases_kn1e7_p1.csv, $T as
+# cases_kn1e7_p23.csv, ${T%.csv}_dt.csv as cases_kn1e7_dt.csv, $T6 as cases_phi060.csv) and
+# python docs/studies/stress_flow_returnmap/stiff.py   (stiff.csv, stiff_dt.csv, phi060.csv, stiff.png)
