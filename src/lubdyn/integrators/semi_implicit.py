@@ -288,9 +288,9 @@ class SemiImplicit(Integrator):
                 "anderson_memory": self.anderson_memory}
 
     def solver_settings(self) -> dict:
-        """The resolved solver settings (:func:`~lubdyn.integrators.solver_settings.
-        resolved`): acceleration, Anderson memory, iteration cap and tolerance, pass
-        control, warm start."""
+        """The resolved solver settings
+        (:func:`~lubdyn.integrators.solver_settings.resolved`): acceleration,
+        Anderson memory, iteration cap and tolerance, pass control, warm start."""
         return resolved(self)
 
     def state_dict(self) -> dict:

@@ -74,7 +74,8 @@ def _toml(value) -> str:
 
 
 def resolved(si) -> dict:
-    """The resolved settings of ``si`` (a :class:`SemiImplicit`): what its step runs.
+    """The resolved settings of ``si``
+    (a :class:`~lubdyn.integrators.semi_implicit.SemiImplicit`): what its step runs.
 
     Examples
     --------
