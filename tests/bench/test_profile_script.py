@@ -18,7 +18,7 @@ def prof():
 
 
 @pytest.mark.parametrize("integrator", [
-    {"type": "semi_implicit", "dt": 1e-3, "control": "fixed", "n_sweep": 1, "iterations": 1},
+    {"type": "semi_implicit", "dt": 1e-3, "control": "fixed", "n_pass": 1, "iterations": 1},
     {"type": "velocity_verlet", "dt": 1e-5}], ids=["si_one_pass", "vv"])
 @pytest.mark.parametrize("cpu", [False, True])
 def test_profile_times_every_phase_of_a_step(prof, integrator, cpu, monkeypatch):
