@@ -195,6 +195,7 @@ def step_test(run_dirs, window_from: float = 0.25,
 
 LABELS = {"a_bm": "a: Ball–Melrose, corrected pump", "b_nf": "b: near field",
           "c_bm_mu1": "c: corrected pump + contacts mu = 1",
+          "c_bm_mu05": "c': corrected pump + contacts mu = 0.5",
           "d_nf_mu1": "d: near field + contacts mu = 1"}
 
 

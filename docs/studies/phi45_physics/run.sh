@@ -4,7 +4,7 @@
 #
 #   docs/studies/phi45_physics/run.sh CASE DT STRAIN [RUNS_DIR]
 #
-# CASE is a scene of this folder (a_bm, b_nf, c_bm_mu1, d_nf_mu1), DT the time step,
+# CASE is a scene of this folder (a_bm, b_nf, c_bm_mu1, c_bm_mu05, d_nf_mu1), DT the time step,
 # STRAIN the total strain of the run (from the developed start state). The run goes
 # to RUNS_DIR/CASE_dtDT (default RUNS_DIR: runs/phi45_physics); the scene with that
 # dt (and the same strain between samples, 0.0053) is written beside it. Needs the
