@@ -12,10 +12,12 @@ RUN_DIR is the folder of one ``lubdyn run`` (summary.json, observables.csv); OUT
   its four block means (``lubdyn.studies.friction_replicas.strain_windows``);
 * ``prefix.csv``: the steady test applied to the first 2, 4, 6, ... strain units
   of the same samples, as the run's own summary would have reported at that length;
-* ``compare.csv``: the steady mean against the strain-2 transient means (last half,
-  strain 1-2) of the same point: the three packings of the replica table
-  (``docs/studies/friction_replicas/cases.csv``) and this run's own first two
-  strain units.
+* ``compare.csv`` (only when steady): the steady mean against the short-run
+  transient means (last half of a strain-1, 2, 4 or 6 run) of the same point (mu = 1,
+  the run's phi and box): the packings of the replica table
+  (``docs/studies/friction_replicas/cases.csv``), their mean, and this run's own strain
+  1-2 (and, when the replica table holds this packing at another strain S, strain
+  S/2-S: for a continued run the same samples as that row).
 
 All viscosities are ``1 + eta_r`` (eta_r: bulk particle shear stress over
 ``eta * shear_rate_eff``, dimensionless); strains are dimensionless.
@@ -105,8 +107,12 @@ def prefix_rows(run: Path, step: float = 2.0) -> list[dict]:
 
 
 def compare_rows(run: Path, steady: dict) -> list[dict]:
+    summ = json.loads((run / "summary.json").read_text())
+    sc = summ["scene"]
+    phi, box = float(sc["particles"]["phi"]), float(sc["box"]["lengths"][0])
+    seed = int(sc["particles"]["seed"])
     rep = pd.read_csv(REPLICAS)
-    pt = rep[(rep["mu"] == 1.0) & (rep["phi"] == 0.5) & (rep["box"] == 10.7)]
+    pt = rep[(rep["mu"] == 1.0) & np.isclose(rep["phi"], phi) & np.isclose(rep["box"], box)]
     m0, e0 = steady["one_plus_eta_r"], steady["one_plus_eta_r_err"]
 
     def row(what, m, e, n):
@@ -116,21 +122,33 @@ def compare_rows(run: Path, steady: dict) -> list[dict]:
                 "over_steady": r, "over_steady_err": re,
                 "z_vs_steady": (m - m0) / math.hypot(e, e0) if np.isfinite(e) else math.nan}
 
+    def label(strain):
+        return f"strain-{round(float(strain)):g}"
+
     rows = [{"what": "steady mean (this run, lubdyn's window)", "packings": 1,
              "one_plus_eta_r": m0, "err": e0, "over_steady": 1.0, "over_steady_err": math.nan,
              "z_vs_steady": math.nan}]
-    vals = []
+    vals, strains = [], set()
+    own = None
     for _, c in pt.sort_values("seed").iterrows():
         v = 1.0 + c["eta_r_last_half"]
         vals.append(v)
-        rows.append(row(f"strain-2 last half, seed {int(c['seed'])} (replica table, block error)",
-                        v, c["eta_r_last_half_err"], 1))
+        strains.add(label(c["strain"]))
+        if int(c["seed"]) == seed:
+            own = float(c["strain"])
+        rows.append(row(f"{label(c['strain'])} last half, seed {int(c['seed'])} "
+                        "(replica table, block error)", v, c["eta_r_last_half_err"], 1))
     v = np.array(vals)
-    rows.append(row("strain-2 last half, replica mean (se over packings)", float(v.mean()),
-                    float(v.std(ddof=1) / math.sqrt(v.size)), int(v.size)))
+    rows.append(row(f"{'/'.join(sorted(strains))} last half, replica mean (se over packings)",
+                    float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size)), int(v.size)))
     df = pd.read_csv(run / "observables.csv")
     m, e = _mean_err(df["eta_r"][(df["strain"] >= 1.0) & (df["strain"] <= 2.0)])
     rows.append(row("this run, strain 1-2 (block error)", 1.0 + m, e, 1))
+    if own is not None and round(own) != 2:
+        # the same samples as this packing's replica-table row (a continued run)
+        a, b = 0.5 * round(own), float(round(own))
+        m, e = _mean_err(df["eta_r"][(df["strain"] >= a) & (df["strain"] <= b)])
+        rows.append(row(f"this run, strain {a:g}-{b:g} (block error)", 1.0 + m, e, 1))
     return rows
 
 
