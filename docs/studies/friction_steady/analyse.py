@@ -12,6 +12,9 @@ RUN_DIR is the folder of one ``lubdyn run`` (summary.json, observables.csv); OUT
   its four block means (``lubdyn.studies.friction_replicas.strain_windows``);
 * ``prefix.csv``: the steady test applied to the first 2, 4, 6, ... strain units
   of the same samples, as the run's own summary would have reported at that length;
+* ``floor.csv``: the steady test on the whole run with its window held past strain
+  2, 4 and 6 (a mean that does not depend on the early strain units its window
+  may hold stays within its error);
 * ``compare.csv`` (only when steady): the steady mean against the short-run
   transient means (last half of a strain-1, 2, 4 or 6 run) of the same point (mu = 1,
   the run's phi and box): the packings of the replica table
@@ -106,6 +109,28 @@ def prefix_rows(run: Path, step: float = 2.0) -> list[dict]:
     return rows
 
 
+def floor_rows(run: Path, floors=(2.0, 4.0, 6.0)) -> list[dict]:
+    """The steady test on the whole run with the window not allowed to start before
+    each strain of ``floors`` (besides the scene's own ``steady_strain``): whether a
+    steady mean depends on the early strain units its window may hold."""
+    s = json.loads((run / "summary.json").read_text())
+    o = s["scene"]["output"]
+    df = with_rate_columns(pd.read_csv(run / "observables.csv"), s["scene"]["flow"]["shear_rate"])
+    cols = [c for c in (*SUMMARY_COLUMNS, "eta_r_wall_eff") if c in df.columns]
+    rows = []
+    for floor in floors:
+        lo = max(floor, float(o.get("steady_strain") or 0.0))
+        t = steady_state(df, cols, min_strain=lo, fraction=o.get("steady_fraction", 0.5))
+        e = t.stats.get("eta_r")
+        rows.append({"floor": lo, "steady": bool(t.detected), "more_strain": _opt(t.more_strain),
+                     "window_from": float(t.strain_from),
+                     "effective_samples": float(t.n_effective),
+                     "one_plus_eta_r": (1.0 + e.mean) if t.detected else math.nan,
+                     "one_plus_eta_r_err": e.error if t.detected else math.nan,
+                     "reasons": "; ".join(t.reasons)})
+    return rows
+
+
 def compare_rows(run: Path, steady: dict) -> list[dict]:
     summ = json.loads((run / "summary.json").read_text())
     sc = summ["scene"]
@@ -169,6 +194,7 @@ def main(argv=None) -> int:
             last["one_plus_eta_r"], s["one_plus_eta_r"], rel_tol=1e-12)):
         raise SystemExit(f"prefix test disagrees with summary.json: {last} vs {s}")
     _write(out / "prefix.csv", prefix)
+    _write(out / "floor.csv", floor_rows(run))
     if s["steady"]:
         _write(out / "compare.csv", compare_rows(run, s))
     for k, v in s.items():
