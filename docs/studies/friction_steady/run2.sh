@@ -6,25 +6,31 @@
 # seed 3 at strain 1). They were made with the plain iteration; `--resume` with
 # today's code continues them with the Anderson-accelerated one (the automatic choice
 # with contact laws; same convergence test, so statistically equivalent, not bit for
-# bit). Each folder is copied into R before it is continued, then resumed to the
-# step count it reached here (STEPS below; strain = steps * dt * shear rate).
+# bit). Each folder is copied into R before it is continued, then resumed to each
+# step count of its line in STEPS in turn, the segments it was run in here (strain =
+# steps * dt * shear rate; 15130 steps per strain unit at 0.52, 15130 at 0.54).
 # Run from the repository root; R holds the run folders (not in git).
 set -e
 P=${P:-runs/friction_replicas/runs}
 R=${R:-runs/friction_steady}
 D=docs/studies/friction_steady
 mkdir -p $R
-# case and the total step count it was run to
+# case, then the step counts its segments ended at
 STEPS="
-@STEPS@
+phi0.520_mu1_L10.7_s4 332861
+phi0.520_mu1_L10.7_s3 302601
+phi0.540_mu1_L10.7_s4 242081 302601
+phi0.540_mu1_L10.7_s3 211821 212155 272341
 "
-while read -r CASE N; do
+while read -r CASE SEGMENTS; do
   [ -z "$CASE" ] && continue
   [ -d $R/$CASE ] || cp -a $P/$CASE $R/$CASE
-  done_steps=$(python -c "import json; print(json.load(open('$R/$CASE/summary.json'))['steps'])")
-  if [ "$done_steps" -lt "$N" ]; then
-    lubdyn run $R/$CASE/scene.toml --out $R/$CASE --resume --steps $N --no-progress
-  fi
+  for N in $SEGMENTS; do
+    done_steps=$(python -c "import json; print(json.load(open('$R/$CASE/summary.json'))['steps'])")
+    if [ "$done_steps" -lt "$N" ]; then
+      lubdyn run $R/$CASE/scene.toml --out $R/$CASE --resume --steps $N --no-progress
+    fi
+  done
   # summary.csv, windows.csv, prefix.csv (and compare.csv when steady) per run
   mkdir -p $D/$CASE
   python $D/analyse.py $R/$CASE $D/$CASE
