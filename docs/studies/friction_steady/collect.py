@@ -154,6 +154,11 @@ def fit_rows(means: list[dict]) -> list[dict]:
 
     add("steady means (packing mean or one packing; errors as in means.csv)",
         [m["phi"] for m in ok], [m["steady_mean"] for m in ok], [m["steady_err"] for m in ok])
+    two = [m for m in ok if m["steady_packings"] >= 2]
+    if len(two) < len(ok):
+        add("steady means of two or more packings only (errors: half their difference)",
+            [m["phi"] for m in two], [m["steady_mean"] for m in two],
+            [m["steady_err"] for m in two])
     add("transient replica means at the same phi (sd/sqrt(n))",
         [m["phi"] for m in ok], [m["transient_mean"] for m in ok],
         [m["transient_err"] for m in ok])
