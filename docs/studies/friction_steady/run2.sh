@@ -6,7 +6,12 @@
 # seed 3 at strain 1). They were made with the plain iteration; `--resume` with
 # today's code continues them with the Anderson-accelerated one (the automatic choice
 # with contact laws; same convergence test, so statistically equivalent, not bit for
-# bit). Each folder is copied into R before it is continued, then resumed to each
+# bit). Checkpoints now record the solver a run used, and one without that record
+# continues with the plain iteration unless the scene names another; so the
+# continuation runs from a copy of the run's scene that names acceleration =
+# "anderson" (scene_anderson.toml), which replays these segments with today's code
+# whether P holds those old folders or folders made afresh (which record Anderson).
+# Each folder is copied into R before it is continued, then resumed to each
 # step count of its line in STEPS in turn, the segments it was run in here (strain =
 # steps * dt * shear rate; 15130 steps per strain unit at 0.52, 15130 at 0.54).
 # Run from the repository root; R holds the run folders (not in git).
@@ -26,10 +31,13 @@ phi0.560_mu1_L10.7_s3 126551
 while read -r CASE SEGMENTS; do
   [ -z "$CASE" ] && continue
   [ -d $R/$CASE ] || cp -a $P/$CASE $R/$CASE
+  SC=$R/$CASE/scene_anderson.toml
+  [ -f $SC ] || sed 's/^\[integrator\]$/[integrator]\nacceleration = "anderson"/' \
+      $R/$CASE/scene.toml > $SC
   for N in $SEGMENTS; do
     done_steps=$(python -c "import json; print(json.load(open('$R/$CASE/summary.json'))['steps'])")
     if [ "$done_steps" -lt "$N" ]; then
-      lubdyn run $R/$CASE/scene.toml --out $R/$CASE --resume --steps $N --no-progress
+      lubdyn run $SC --out $R/$CASE --resume --steps $N --no-progress
     fi
   done
   # summary.csv, windows.csv, prefix.csv (and compare.csv when steady) per run
