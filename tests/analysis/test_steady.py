@@ -330,3 +330,32 @@ def test_quickstart_reports_an_honest_verdict(tmp_path, capsys):
         assert "no steady state reached: run longer, about" in text
         assert "--resume --steps" in text and "eta_r = " not in text
         assert s["steady"]["eta_r"] is None and s["steady"]["more_strain"] > 0
+
+
+def _late_correlated(n, seed=51, n0=600):
+    """A window too short in effective samples although the run is long: the key
+    series ``eta_r`` relaxes until sample 300, so the window starts there, and
+    ``shear_rate_eff`` is white noise before it and strongly correlated after, so
+    its correlation over the whole run is much shorter than over the window."""
+    total = 4000
+    t = np.arange(total)
+    rate = np.r_[_ar1(0.0, n0 // 2, seed), _ar1(0.95, total - n0 // 2, seed + 100)]
+    eta = 5 + _ar1(0.0, total, seed + 200) + np.clip(1 - t / (0.5 * n0), 0, None)
+    return _table(n, 0.01, eta_r=eta[:n], shear_rate_eff=0.05 + 1e-3 * rate[:n])
+
+
+def test_more_strain_covers_the_windows_own_shortfall():
+    """A window short of effectively independent samples asks for at least the strain
+    that brings its own count to the threshold (before: one sample more, from the
+    run's shorter correlation)."""
+    ds = 0.01
+    st = steady_state(_late_correlated(600), ["eta_r", "shear_rate_eff"])
+    assert not st.detected
+    assert st.reasons == ("too few effectively independent samples: shear_rate_eff 14 "
+                          "(20 needed)",)
+    window = st.strain_to - st.strain_from + ds
+    neff = st.stats["shear_rate_eff"].n_effective
+    assert st.more_strain >= window * (st.min_effective / neff - 1) > 10 * ds
+    # one sample more, what was asked before, is not enough
+    one_more = steady_state(_late_correlated(601), ["eta_r", "shear_rate_eff"])
+    assert not one_more.detected

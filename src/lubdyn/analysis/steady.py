@@ -338,7 +338,7 @@ def steady_state(df: pd.DataFrame, columns: Sequence[str] | None = None,
     more = None
     if not detected and not no_keys:
         more = _more_strain(df, strain, keys, start_rows, stats, start, first, drifting,
-                            min_effective, min_strain)
+                            min_effective, min_strain, few)
     return SteadyState(
         detected=detected, start=int(start), n_rows=n,
         strain_from=float(strain[start]) if start < n else math.nan,
@@ -349,7 +349,7 @@ def steady_state(df: pd.DataFrame, columns: Sequence[str] | None = None,
 
 
 def _more_strain(df, strain, keys, start_rows, stats, start, first, drifting,
-                 min_effective, min_strain) -> float | None:
+                 min_effective, min_strain, few=()) -> float | None:
     """Further strain a run needs (an estimate).
 
     The correlation of each key series is measured over the whole allowed range
@@ -357,7 +357,11 @@ def _more_strain(df, strain, keys, start_rows, stats, start, first, drifting,
     ``min_effective * g`` samples, and since the window may start anywhere in the
     first half of the range, the range needs twice that. A drifting run needs at
     least one such production length beyond its end; a run short of ``min_strain``
-    must first reach it."""
+    must first reach it. A window with too few effectively independent samples
+    (the series in ``few``) needs at least the strain that brings its own count to
+    ``min_effective`` at its own correlation: its length times
+    ``min_effective / n_effective - 1``. (The range's correlation can be shorter than
+    the window's, and the range estimate alone then asked for one more sample.)"""
     n = len(df)
     if n < 2 or not np.isfinite(strain).all():
         return None
@@ -371,4 +375,7 @@ def _more_strain(df, strain, keys, start_rows, stats, start, first, drifting,
     prod = min_effective * g * ds
     span = float(strain[-1] - strain[lo]) + ds
     pending = max(0.0, float(min_strain) - float(strain[-1])) if min_strain is not None else 0.0
-    return max(2.0 * prod - span, prod if drifting else ds) + pending
+    window = float(strain[-1] - strain[start]) + ds if start < n else 0.0
+    short = [window * (min_effective / stats[c].n_effective - 1.0) for c in few
+             if stats[c].n_effective > 0]
+    return max(2.0 * prod - span, prod if drifting else ds, *short) + pending
