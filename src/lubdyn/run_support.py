@@ -87,6 +87,41 @@ def _checkpoint_matches(meta: dict, resolved: dict) -> bool:
     return _legacy_key_match(meta.get("scene_key"), resolved) is not None
 
 
+def _recorded_solver(meta: dict) -> dict | None:
+    """The resolved solver settings a checkpoint's ``meta`` records
+    (``integrator.solver.*``); None for a checkpoint of an earlier version."""
+    pre = "integrator.solver."
+    got = {k[len(pre):]: v for k, v in (meta.get("values") or {}).items()
+           if k.startswith(pre)}
+    return got or None
+
+
+def _same_run(meta: dict, resolved: dict) -> tuple[str, object, object] | bool:
+    """Whether the run that wrote the checkpoint ``meta`` is a run of ``resolved``,
+    for a caller that does not resume it (the sweep planner: a finished run is not
+    run again): :func:`_checkpoint_matches`, and where the scene keys differ, every
+    solver setting the scene names must be the one the run recorded (a resume would
+    refuse another one, :class:`~lubdyn.integrators.solver_settings.SolverMismatchError`).
+    Returns True, False (another scene), or ``(name, named, recorded)`` for the first
+    named setting that differs. A checkpoint without a record is trusted, as on resume.
+    The named value is compared as written: ``acceleration = "anderson"`` where the
+    integrator would fall back to the plain iteration counts as different."""
+    if not _checkpoint_matches(meta, resolved):
+        return False
+    recorded = _recorded_solver(meta)
+    integ = resolved.get("integrator")
+    if meta.get("scene_key") == _scene_key(resolved) or not recorded or not isinstance(
+            integ, dict):
+        return True
+    from .integrators.solver_settings import AUTOMATIC
+
+    for name in AUTOMATIC:
+        named = integ.get(name)
+        if named is not None and name in recorded and named != recorded[name]:
+            return name, named, recorded[name]
+    return True
+
+
 def _last(sim, column: str) -> float:
     buf = sim.buffer
     idx = buf._index.get(column)

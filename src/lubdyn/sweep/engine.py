@@ -40,6 +40,7 @@ from ..batch.keys import scene_key
 from ..errors import InstabilityError
 from ..io import atomic_write_json, atomic_write_text
 from ..io.checkpoint import CheckpointError, load_checkpoint
+from ..run_support import _same_run, _solver_free_key
 from ..runner import SUMMARY_COLUMNS
 from .spec import SweepError, SweepSpec, Variation, load_sweep, plan_sweep
 
@@ -157,7 +158,8 @@ def execute_run(task: dict) -> dict:
     if start is not None and start > target:  # asked for fewer steps than already run
         start = None
     meta.update({"id": task["id"], "overrides": task.get("overrides", {}),
-                 "scene_key": task.get("scene_key"), "status": "running",
+                 "scene_key": task.get("scene_key"),
+                 "solver_free_key": task.get("solver_free_key"), "status": "running",
                  "attempts": int(meta.get("attempts", 0)) + 1,
                  "resumed_from": int(start or 0), "host": socket.gethostname(),
                  "pid": os.getpid(), "started": _now(), "error": None})
@@ -223,6 +225,34 @@ def _stop_check(stop_file: str | None):
 # ---------------------------------------------------------------------------- planning
 
 
+def _folder_differs(d: Path, resolved: dict) -> str | None:
+    """Why the run folder ``d`` holds a run of another scene than ``resolved``, or None
+    (the same scene, or no run yet). The rule of ``lubdyn run --resume``
+    (:func:`lubdyn.run_support._same_run`): the scene keys match up to the solver
+    settings a scene may leave automatic, and a solver setting the scene names is the
+    one the run used. The run's checkpoint records both; without a readable one,
+    ``sweep_run.json`` holds the keys the folder was planned with."""
+    meta = None
+    if (d / "checkpoint.npz").exists() or (d / "checkpoint.npz.prev").exists():
+        try:
+            _, meta = load_checkpoint(d / "checkpoint.npz")
+        except (CheckpointError, OSError, ValueError, KeyError):
+            meta = None
+    if meta is None:
+        meta = _read_json(d / RUN_FILE)
+        if meta is None or meta.get("scene_key") is None:
+            return None
+        meta = {k: meta[k] for k in ("scene_key", "solver_free_key") if meta.get(k)}
+    same = _same_run(meta, resolved)
+    if same is True:
+        return None
+    if same is False:
+        return "the base scene or the overrides changed since it was made"
+    name, named, recorded = same
+    return (f"the scene sets [integrator] {name} = {json.dumps(named)}, its run used "
+            f"{name} = {json.dumps(recorded)}")
+
+
 def prepare_sweep(spec, out=None, force: bool = False
                   ) -> tuple[SweepSpec, Path, list[Variation], list[dict]]:
     """Validate every variation, check the output folder and write the run folders
@@ -230,8 +260,9 @@ def prepare_sweep(spec, out=None, force: bool = False
 
     Returns ``(spec, out, variations, tasks)``. Raises :class:`SweepError` for an
     invalid variation, or when a run folder holds a run of a different scene
-    (:func:`~lubdyn.batch.keys.scene_key` of the resolved scene), unless ``force``:
-    then every task starts its run afresh.
+    (:func:`~lubdyn.batch.keys.scene_key` of the resolved scene, up to the solver
+    settings a scene may leave automatic: the rule of ``lubdyn run --resume``, see
+    :func:`_folder_differs`), unless ``force``: then every task starts its run afresh.
 
     Examples
     --------
@@ -248,18 +279,19 @@ def prepare_sweep(spec, out=None, force: bool = False
     for v in variations:
         d = out / "runs" / v.id
         key = scene_key(v.resolved.resolved)
-        meta = _read_json(d / RUN_FILE)
-        if not force and meta is not None and meta.get("scene_key") not in (None, key):
+        differs = None if force else _folder_differs(d, v.resolved.resolved)
+        if differs is not None:
             raise SweepError(f"sweep variation {v.index + 1} [{v.describe()}] (run {v.id})",
-                             f"the folder {d} holds a run of a different scene (the base scene "
-                             "or the overrides changed since it was made).",
+                             f"the folder {d} holds a run of a different scene ({differs}).",
                              "use another output folder (--out), or delete that run folder "
                              "to compute it again.")
         tasks.append({"id": v.id, "index": v.index, "dir": str(d.resolve()),
                       "rel_dir": f"runs/{v.id}", "scene": v.scene,
                       "stop_file": str((out / STOP_FILE).resolve()),
                       "base_dir": str(Path(spec.base_dir).resolve()), "steps": v.target_steps,
-                      "overrides": v.overrides, "scene_key": key, "force": bool(force)})
+                      "overrides": v.overrides, "scene_key": key,
+                      "solver_free_key": _solver_free_key(v.resolved.resolved),
+                      "force": bool(force)})
     try:
         (out / STOP_FILE).unlink()  # a stop request of an earlier session
     except FileNotFoundError:
@@ -270,6 +302,7 @@ def prepare_sweep(spec, out=None, force: bool = False
         meta = _read_json(d / RUN_FILE) or {"attempts": 0, "resumed_from": 0,
                                              "status": "pending", "error": None}
         meta.update({"id": v.id, "overrides": v.overrides, "scene_key": task["scene_key"],
+                     "solver_free_key": task["solver_free_key"],
                      "target_steps": v.target_steps})
         atomic_write_json(d / RUN_FILE, meta)
         if force or not (d / "summary.json").exists():
