@@ -90,3 +90,28 @@ def test_committed_points_match_the_run_summaries():
     with open(DIR / "means.csv") as fh:
         means = list(csv.DictReader(fh))
     assert {float(r["phi"]) for r in means} == {r["phi"] for r in rows}
+
+
+def test_committed_means_are_the_packing_means_of_the_points():
+    """means.csv counts every steady packing of points.csv at its phi (phi 0.56 has a
+    second packing, seed 2) and its mean, error and agreement are theirs."""
+    m = _module()
+    with open(DIR / "points.csv") as fh:
+        pts = list(csv.DictReader(fh))
+    with open(DIR / "means.csv") as fh:
+        means = list(csv.DictReader(fh))
+    assert any(float(p["phi"]) == 0.56 and p["seed"] == "2" for p in pts)
+    for row in means:
+        st = [p for p in pts if float(p["phi"]) == float(row["phi"]) and p["steady"] == "True"]
+        assert int(row["steady_packings"]) == len(st)
+        assert row["seeds"] == " ".join(p["seed"] for p in st)
+        if not st:
+            continue
+        v = np.array([float(p["one_plus_eta_r"]) for p in st])
+        e = np.array([float(p["one_plus_eta_r_err"]) for p in st])
+        assert float(row["steady_mean"]) == pytest.approx(v.mean(), rel=1e-5)
+        want = e[0] if v.size == 1 else v.std(ddof=1) / math.sqrt(v.size)
+        assert float(row["steady_err"]) == pytest.approx(want, rel=1e-5)
+        if v.size == 2:
+            z = abs(v[0] - v[1]) / math.hypot(*e)
+            assert float(row["packings_differ_by_errors"]) == pytest.approx(z, rel=1e-4)

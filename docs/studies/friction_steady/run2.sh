@@ -1,9 +1,9 @@
 #!/bin/bash
-# Steady frictional means at phi 0.52 and 0.54 (docs/friction.md, "Steady frictional
-# means"): mu = 1, box 10.7 a, dt 1.25e-3, the replica study's runs continued.
+# Steady frictional means at phi 0.52, 0.54 and 0.56 (docs/friction.md, "Steady
+# frictional means"): mu = 1, box 10.7 a, dt 1.25e-3, the replica study's runs continued.
 # The starting folders are those of docs/studies/friction_replicas/run.sh (P holds
 # them: phi 0.52 seed 4 at strain 6, seed 3 at strain 2; phi 0.54 seed 4 at strain 4,
-# seed 3 at strain 1). They were made with the plain iteration; `--resume` with
+# seed 3 at strain 1; phi 0.56 seeds 3 and 2 at strain 1). They were made with the plain iteration; `--resume` with
 # today's code continues them with the Anderson-accelerated one (the automatic choice
 # with contact laws; same convergence test, so statistically equivalent, not bit for
 # bit). Checkpoints now record the solver a run used, and one without that record
@@ -13,7 +13,7 @@
 # whether P holds those old folders or folders made afresh (which record Anderson).
 # Each folder is copied into R before it is continued, then resumed to each
 # step count of its line in STEPS in turn, the segments it was run in here (strain =
-# steps * dt * shear rate; 15130 steps per strain unit at 0.52, 15130 at 0.54).
+# steps * dt * shear rate; 15130 steps per strain unit at 0.52, 0.54 and 0.56).
 # Run from the repository root; R holds the run folders (not in git).
 set -e
 P=${P:-runs/friction_replicas/runs}
@@ -27,6 +27,7 @@ phi0.520_mu1_L10.7_s3 302601
 phi0.540_mu1_L10.7_s4 242081 302601
 phi0.540_mu1_L10.7_s3 211821 212155 272341
 phi0.560_mu1_L10.7_s3 126551
+phi0.560_mu1_L10.7_s2 30261 45391
 "
 while read -r CASE SEGMENTS; do
   [ -z "$CASE" ] && continue
