@@ -27,7 +27,7 @@ phi0.520_mu1_L10.7_s3 302601
 phi0.540_mu1_L10.7_s4 242081 302601
 phi0.540_mu1_L10.7_s3 211821 212155 272341
 phi0.560_mu1_L10.7_s3 126551
-phi0.560_mu1_L10.7_s2 30261 45391
+phi0.560_mu1_L10.7_s2 30261 45391 60521
 "
 while read -r CASE SEGMENTS; do
   [ -z "$CASE" ] && continue
