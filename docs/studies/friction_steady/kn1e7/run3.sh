@@ -9,17 +9,19 @@
 # pair.py then sets the run against the kn = 1e6 run of run2.sh (SOFT: its folder)
 # over the same strain window (pair.csv) and tabulates spring loads and gaps
 # (health.csv).
-# Run from the repository root; SRC is the kn = 1e6 run folder whose scene is copied
-# (or any scene made by friction_jamming.case_scene(0.52, 1, 10.7, 3, strain=2,
-# sample_strain=0.02, dt=1.25e-3)), R holds the run folder (not in git).
+# The tables go two levels down (kn1e7/<case>/), out of collect.py's reach: its
+# points, means and fit are of the kn = 1e6 runs only. Run from the repository
+# root; SRC is the replica study's kn = 1e6 run folder of this packing, whose
+# scene is copied, and R holds the run folder (not in git).
 set -e
 SRC=${SRC:-runs/friction_replicas/runs/phi0.520_mu1_L10.7_s3}
 R=${R:-runs/friction_steady_stiff}
 SOFT=${SOFT:-runs/friction_steady/phi0.520_mu1_L10.7_s3}
-D=docs/studies/friction_steady/stiff_kn1e7
+K=docs/studies/friction_steady/kn1e7
+D=$K/phi0.520_mu1_L10.7_s3
 CASE=phi0.520_mu1_L10.7_s3_kn1e7
 SEGMENTS=${SEGMENTS:-"15130 45390 90780 151300 226950 302601"}
-mkdir -p $R/$CASE
+mkdir -p $R/$CASE $D
 SC=$R/scene_kn1e7.toml
 [ -f $SC ] || sed 's/^kn = 8431830.478712521$/kn = 84318304.78712521/' $SRC/scene.toml > $SC
 grep -q '^kn = 84318304.78712521$' $SC   # the stiffer spring is in the scene
@@ -31,6 +33,6 @@ for N in $SEGMENTS; do
   else
     lubdyn run $SC --out $R/$CASE --steps $N --no-progress
   fi
-  python $D/../analyse.py $R/$CASE $D
-  python $D/pair.py $R/$CASE $SOFT $D
+  python $K/../analyse.py $R/$CASE $D
+  python $K/pair.py $R/$CASE $SOFT $D
 done

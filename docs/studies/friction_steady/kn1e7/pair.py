@@ -1,9 +1,9 @@
 """The kn = 1e7 run against the kn = 1e6 run of the same packing (run3.sh).
 
-usage: python docs/studies/friction_steady/stiff_kn1e7/pair.py STIFF_RUN SOFT_RUN [OUT_DIR]
+usage: python docs/studies/friction_steady/kn1e7/pair.py STIFF_RUN SOFT_RUN [OUT_DIR]
 
 Both folders hold one ``lubdyn run`` of phi 0.52, mu 1, box 10.7, seed 3 (the soft
-one is run2.sh's kn = 1e6 run, strain 20). OUT_DIR (default: this folder) receives
+one is run2.sh's kn = 1e6 run, strain 20). OUT_DIR (default: this folder's phi0.520_mu1_L10.7_s3/) receives
 
 * ``pair.csv``: ``1 + eta_r`` of both runs over the same strain window (the stiff
   run's steady window when it is steady, otherwise strain 0.6 to the strain it
@@ -126,7 +126,7 @@ def main(argv=None) -> int:
         print(__doc__, file=sys.stderr)
         return 2
     stiff, soft = Path(argv[0]), Path(argv[1])
-    out = Path(argv[2]) if len(argv) == 3 else HERE
+    out = Path(argv[2]) if len(argv) == 3 else HERE / "phi0.520_mu1_L10.7_s3"
     for fname, rows in (("pair.csv", pair_rows(stiff, soft)),
                         ("health.csv", health_rows(stiff, soft))):
         _write(out / fname, rows)
