@@ -20,7 +20,7 @@ SOFT=${SOFT:-runs/friction_steady/phi0.520_mu1_L10.7_s3}
 K=docs/studies/friction_steady/kn1e7
 D=$K/phi0.520_mu1_L10.7_s3
 CASE=phi0.520_mu1_L10.7_s3_kn1e7
-SEGMENTS=${SEGMENTS:-"15130 45390 90780 151300 226950 302601"}
+SEGMENTS=${SEGMENTS:-"15130 45390 90780 151300 181560"}
 mkdir -p $R/$CASE $D
 SC=$R/scene_kn1e7.toml
 [ -f $SC ] || sed 's/^kn = 8431830.478712521$/kn = 84318304.78712521/' $SRC/scene.toml > $SC
