@@ -95,7 +95,6 @@ def test_committed_points_match_the_run_summaries():
 def test_committed_means_are_the_packing_means_of_the_points():
     """means.csv counts every steady packing of points.csv at its phi (phi 0.56 has a
     second packing, seed 2) and its mean, error and agreement are theirs."""
-    m = _module()
     with open(DIR / "points.csv") as fh:
         pts = list(csv.DictReader(fh))
     with open(DIR / "means.csv") as fh:
