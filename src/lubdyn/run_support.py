@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import math
 import sys
+from itertools import combinations
 
 import numpy as np
 
+from .integrators.solver_settings import AUTOMATIC
 from .io.sim_checkpoint import (  # noqa: F401 (the old names of these helpers)
     _flatten,
     _neighbour_reference,
@@ -49,8 +51,6 @@ def _solver_free_key(resolved: dict) -> str:
     (:data:`lubdyn.integrators.solver_settings.AUTOMATIC`): a checkpoint stores it
     beside its scene key, and resume compares it; the solver settings themselves are
     compared as the integrator resolved them (the checkpoint records those)."""
-    from .integrators.solver_settings import AUTOMATIC
-
     return _scene_key(_without(resolved, AUTOMATIC))
 
 
@@ -59,10 +59,6 @@ def _legacy_key_match(stored: str, resolved: dict) -> tuple[str, ...] | None:
     the solver settings the scene names but the checkpoint's scene left automatic
     (possibly none), if the checkpoint's scene key is that of ``resolved`` without
     some of them; None if no such subset gives the stored key."""
-    from itertools import combinations
-
-    from .integrators.solver_settings import AUTOMATIC
-
     integ = resolved.get("integrator")
     named = [k for k in AUTOMATIC if isinstance(integ, dict) and k in integ]
     for r in range(len(named) + 1):
@@ -113,8 +109,6 @@ def _same_run(meta: dict, resolved: dict) -> tuple[str, object, object] | bool:
     if meta.get("scene_key") == _scene_key(resolved) or not recorded or not isinstance(
             integ, dict):
         return True
-    from .integrators.solver_settings import AUTOMATIC
-
     for name in AUTOMATIC:
         named = integ.get(name)
         if named is not None and name in recorded and named != recorded[name]:
